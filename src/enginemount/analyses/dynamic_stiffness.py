@@ -1,0 +1,329 @@
+"""Dynamic stiffness and loss angle of one mount on a displacement rig.
+
+For each amplitude A and frequency f the rig imposes X_e = A sin(2 pi f t) along the mount's
+main axis (:mod:`enginemount.model.rig`), integrates the fluid states from a documented start
+to a periodic steady state (detected by :mod:`enginemount.solvers.periodic`), and takes the
+first harmonics F1 and X1 of force and displacement over whole periods. The complex dynamic
+stiffness is K* = F1 / X1; the tool reports |K*| and the loss angle arg K* in degrees.
+
+Starts
+------
+By default every point starts from rest: all fluid states zero (the static state; the static
+preload is ignored, model-notes section 3). The decoupler mount can be bistable at small
+amplitude: nothing pulls the disk back to the middle of its gap, so the periodic response
+depends on history. With ``branches=True`` each point is also started with the decoupler
+held against either stop (X_d = +X_d,max and -X_d,max, the other states zero), and each
+amplitude is swept up and down in frequency, each point starting from the periodic state of
+the previous one. Every distinct periodic response found is reported as a branch (branch 0 is
+the softest); responses closer than :data:`DISTINCT` (relative difference of K*) are one.
+
+The rubber mount (the same rubber part without fluid) is reported beside it: it has no
+internal states, so its K* = k_r + i 2 pi f c_r exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import xarray as xr
+
+from enginemount import __version__
+from enginemount.components import hydraulic_mount as hem
+from enginemount.components import rubber_mount
+from enginemount.errors import InputError
+from enginemount.model import rig
+from enginemount.params.schema import HydraulicMountParameters
+from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings, run_steady_state
+
+#: Two periodic responses whose K* differ by less than this (relative) are the same branch.
+DISTINCT = 1e-2
+STARTS = ("rest", "upper_stop", "lower_stop", "sweep_up", "sweep_down")
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """One steady-state run of the rig."""
+
+    amplitude: float
+    frequency: float
+    start: str
+    stiffness: complex
+    response: PeriodicResponse
+
+    @property
+    def ok(self) -> bool:
+        return self.response.status == 0 and self.response.converged and np.isfinite(self.stiffness)
+
+
+def _initial_state(mount: HydraulicMountParameters, start: str) -> np.ndarray:
+    state = np.zeros(hem.N_STATES)
+    if start == "upper_stop":
+        state[hem.XD] = mount.decoupler_gap
+    elif start == "lower_stop":
+        state[hem.XD] = -mount.decoupler_gap
+    return state
+
+
+def _run_point(
+    mount: HydraulicMountParameters,
+    packed: np.ndarray,
+    amplitude: float,
+    frequency: float,
+    start: str,
+    initial: np.ndarray,
+    settings: SteadyStateSettings,
+) -> PointResult:
+    omega = 2.0 * math.pi * frequency
+    response = run_steady_state(
+        rig.rhs,
+        rig.jac,
+        rig.output,
+        rig.pack(packed, amplitude, frequency),
+        initial,
+        1.0 / frequency,
+        len(rig.OUTPUT_NAMES),
+        hem.state_scales(mount, amplitude, amplitude * omega),
+        settings,
+    )
+    first = response.harmonics(1)[:, 0]
+    stiffness = complex(first[1] / first[0]) if response.status == 0 else complex(np.nan, np.nan)
+    return PointResult(amplitude, frequency, start, stiffness, response)
+
+
+def _check_inputs(amplitudes: Sequence[float], frequencies: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    a = np.asarray(amplitudes, dtype=float)
+    f = np.asarray(frequencies, dtype=float)
+    if a.ndim != 1 or a.size == 0:
+        raise InputError("amplitude: give at least one amplitude")
+    if f.ndim != 1 or f.size == 0:
+        raise InputError("frequency: give at least one frequency")
+    for value in a:
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"amplitude = {value!r} m: must be a finite number > 0")
+        if value > 0.05:
+            raise InputError(f"amplitude = {value!r} m: must be at most 0.05 m (50 mm); a mount's travel is a few mm")
+    for value in f:
+        if not (math.isfinite(value) and value > 0):
+            raise InputError(f"frequency = {value!r} Hz: must be a finite number > 0")
+    if len(set(a.tolist())) != a.size:
+        raise InputError(f"amplitude: {a.tolist()} repeats a value; give each amplitude once")
+    if len(set(f.tolist())) != f.size:
+        raise InputError(f"frequency: {f.tolist()} repeats a value; give each frequency once")
+    return a, f
+
+
+def dynamic_stiffness(
+    mount: HydraulicMountParameters,
+    amplitudes: Sequence[float],
+    frequencies: Sequence[float],
+    *,
+    branches: bool = False,
+    settings: SteadyStateSettings | None = None,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    mount_name: str = "mount",
+) -> xr.Dataset:
+    """Dynamic stiffness |K*| and loss angle of a hydraulic mount on a displacement rig.
+
+    Parameters
+    ----------
+    mount
+        The hydraulic mount.
+    amplitudes
+        Displacement amplitudes A [m].
+    frequencies
+        Excitation frequencies f [Hz].
+    branches
+        Also start from both decoupler stops and from up and down sweeps, and report every
+        distinct periodic response (see the module docstring).
+    settings
+        Integrator and steady-state settings (defaults: :class:`SteadyStateSettings`).
+    workers
+        Threads running points in parallel (compiled code releases the GIL); default: all
+        cores.
+    progress
+        Called as ``progress(done, total)`` after each finished run.
+    mount_name
+        Name stored in the result's attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``amplitude`` [m], ``frequency`` [Hz] and ``branch``. Variables:
+        ``stiffness`` |K*| [N/m], ``loss_angle`` [deg], ``storage_stiffness`` and
+        ``loss_stiffness`` (real and imaginary parts of K*) [N/m], ``found_from`` (the starts
+        that reached each branch), ``periods``, ``converged``, and the rubber mount's
+        ``rubber_stiffness`` and ``rubber_loss_angle``. Without ``branches`` the ``branch``
+        dimension has length 1. A failed point is NaN and is listed in the attribute
+        ``failures``.
+    """
+    a, f = _check_inputs(amplitudes, frequencies)
+    settings = settings or SteadyStateSettings()
+    packed = hem.pack(mount)
+    independent = ("rest", "upper_stop", "lower_stop") if branches else ("rest",)
+    tasks: list[tuple[str, float, np.ndarray]] = []  # (start, amplitude, frequencies)
+    for amplitude in a:
+        for start in independent:
+            tasks.extend((start, amplitude, np.array([fr])) for fr in f)
+        if branches:
+            tasks.append(("sweep_up", amplitude, np.sort(f)))
+            tasks.append(("sweep_down", amplitude, np.sort(f)[::-1]))
+    total = sum(len(t[2]) for t in tasks)
+    done = 0
+
+    def run_task(task: tuple[str, float, np.ndarray]) -> list[PointResult]:
+        start, amplitude, freqs = task
+        state = _initial_state(mount, "rest" if start.startswith("sweep") else start)
+        results = []
+        for frequency in freqs:
+            result = _run_point(mount, packed, amplitude, float(frequency), start, state, settings)
+            results.append(result)
+            if start.startswith("sweep"):
+                state = result.response.final_state if result.ok else _initial_state(mount, "rest")
+        return results
+
+    results: list[PointResult] = []
+    n_workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
+    with ThreadPoolExecutor(max_workers=n_workers) as pool:
+        for chunk in pool.map(run_task, tasks):
+            results.extend(chunk)
+            done += len(chunk)
+            if progress is not None:
+                progress(done, total)
+    return _assemble(mount, mount_name, a, f, results, branches, settings)
+
+
+def _distinct(points: list[PointResult]) -> list[tuple[complex, list[str], PointResult]]:
+    groups: list[tuple[complex, list[str], PointResult]] = []
+    for point in points:
+        if not point.ok:
+            continue
+        for stiffness, starts, _ in groups:
+            if abs(point.stiffness - stiffness) <= DISTINCT * max(abs(stiffness), abs(point.stiffness)):
+                if point.start not in starts:
+                    starts.append(point.start)
+                break
+        else:
+            groups.append((point.stiffness, [point.start], point))
+    groups.sort(key=lambda g: abs(g[0]))
+    return groups
+
+
+def _assemble(
+    mount: HydraulicMountParameters,
+    mount_name: str,
+    a: np.ndarray,
+    f: np.ndarray,
+    results: list[PointResult],
+    branches: bool,
+    settings: SteadyStateSettings,
+) -> xr.Dataset:
+    by_point: dict[tuple[float, float], list[PointResult]] = {}
+    for r in results:
+        by_point.setdefault((r.amplitude, r.frequency), []).append(r)
+    grouped = {key: _distinct(points) for key, points in by_point.items()}
+    n_branch = max([len(g) for g in grouped.values()] + [1])
+    shape = (a.size, f.size, n_branch)
+    k = np.full(shape, complex(np.nan, np.nan))
+    periods = np.zeros(shape, dtype=np.int64)
+    converged = np.zeros(shape, dtype=bool)
+    found = np.full(shape, "", dtype=object)
+    failures: list[str] = []
+    for i, amplitude in enumerate(a):
+        for j, frequency in enumerate(f):
+            points = by_point[(amplitude, frequency)]
+            for point in points:
+                if not point.ok:
+                    r = point.response
+                    reason = r.message if r.status != 0 else (
+                        f"no periodic steady state after {r.periods} periods "
+                        f"(estimated change {r.estimate:.2g} > {settings.tolerance:g})"
+                    )
+                    failures.append(
+                        f"amplitude {amplitude:g} m, frequency {frequency:g} Hz, start {point.start}: {reason}"
+                    )
+            for b, (stiffness, starts, point) in enumerate(grouped[(amplitude, frequency)]):
+                k[i, j, b] = stiffness
+                periods[i, j, b] = point.response.periods
+                converged[i, j, b] = point.response.converged
+                found[i, j, b] = "+".join(s for s in STARTS if s in starts)
+    rubber = rubber_mount.dynamic_stiffness(mount.rubber_stiffness, mount.rubber_damping, f)
+    coords = {
+        "amplitude": ("amplitude", a, {"units": "m", "long_name": "displacement amplitude"}),
+        "frequency": ("frequency", f, {"units": "Hz", "long_name": "excitation frequency"}),
+        "branch": ("branch", np.arange(n_branch), {"long_name": "periodic response, 0 = softest"}),
+    }
+    dims = ("amplitude", "frequency", "branch")
+    data = {
+        "stiffness": (dims, np.abs(k), {"units": "N/m", "long_name": "dynamic stiffness |K*|"}),
+        "loss_angle": (dims, np.degrees(np.angle(k)), {"units": "deg", "long_name": "loss angle arg K*"}),
+        "storage_stiffness": (dims, k.real, {"units": "N/m", "long_name": "Re K*"}),
+        "loss_stiffness": (dims, k.imag, {"units": "N/m", "long_name": "Im K*"}),
+        "found_from": (dims, found.astype(str), {"long_name": "starts that reached this response"}),
+        "periods": (dims, periods, {"units": "1", "long_name": "periods integrated"}),
+        "converged": (dims, converged, {"long_name": "steady-state criterion met"}),
+        "rubber_stiffness": (
+            ("frequency",), np.abs(rubber), {"units": "N/m", "long_name": "rubber mount |K*|"},
+        ),
+        "rubber_loss_angle": (
+            ("frequency",), np.degrees(np.angle(rubber)), {"units": "deg", "long_name": "rubber mount loss angle"},
+        ),
+    }  # fmt: skip
+    attrs = {
+        "title": f"dynamic stiffness of mount {mount_name} on a displacement rig",
+        "mount": mount_name,
+        "mount_parameters": mount.model_dump_json(),
+        "starts": "rest, upper_stop, lower_stop, sweep_up, sweep_down" if branches else "rest",
+        "initial_state": "rest: P1 = P2 = Q_i = Q_d = X_d = 0 (static preload ignored)",
+        "solver": "RODAS4 (enginemount.solvers.rosenbrock), periodic steady state detected",
+        "settings": str(asdict(settings)),
+        "enginemount_version": __version__,
+        "failures": "\n".join(failures),
+        "n_failures": len(failures),
+        "branches": int(branches),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def to_rows(result: xr.Dataset) -> list[dict[str, float | int]]:
+    """CSV rows: one per amplitude and frequency (and per distinct branch with branches)."""
+    rows: list[dict[str, float | int]] = []
+    with_branches = bool(result.attrs.get("branches", 0))
+    for i, amplitude in enumerate(result["amplitude"].values):
+        for j, frequency in enumerate(result["frequency"].values):
+            for b in range(result.sizes["branch"]):
+                stiffness = float(result["stiffness"].values[i, j, b])
+                if b > 0 and not np.isfinite(stiffness):
+                    continue
+                row: dict[str, float | int] = {
+                    "amplitude_m": float(amplitude),
+                    "frequency_hz": float(frequency),
+                    "stiffness_n_per_m": stiffness,
+                    "loss_angle_deg": float(result["loss_angle"].values[i, j, b]),
+                }
+                if with_branches:
+                    row["branch"] = b
+                rows.append(row)
+    return rows
+
+
+def coexistence_bands(result: xr.Dataset, amplitude_index: int) -> list[tuple[float, float]]:
+    """Frequency ranges [Hz] where more than one periodic response was found."""
+    f = result["frequency"].values
+    order = np.argsort(f)
+    multiple = (np.isfinite(result["stiffness"].values[amplitude_index]).sum(axis=1) > 1)[order]
+    bands = []
+    j = 0
+    while j < len(order):
+        if multiple[j]:
+            start = j
+            while j + 1 < len(order) and multiple[j + 1]:
+                j += 1
+            bands.append((float(f[order][start]), float(f[order][j])))
+        j += 1
+    return bands

@@ -1,0 +1,68 @@
+"""Field helpers: every parameter is declared with its SI unit and a description.
+
+A field built by :func:`quantity` accepts a number (in the field's SI unit) or a string with a
+unit ("5 mm"), converts it to SI, rejects NaN and infinities, and carries its unit in the JSON
+Schema (``"unit"``) so editors and ``enginemount params`` can show it.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator, Field, WithJsonSchema
+
+from enginemount.errors import InputError
+from enginemount.units import to_si
+
+QUANTITY_JSON_SCHEMA: dict[str, Any] = {
+    "anyOf": [{"type": "number"}, {"type": "string"}],
+}
+
+
+def _converter(unit: str) -> BeforeValidator:
+    def convert(value: Any) -> float:
+        try:
+            return to_si(value, unit, what="value")
+        except InputError as exc:
+            # pydantic turns ValueError into a located validation error; keep our wording.
+            message = str(exc).split(": ", 1)[-1]
+            raise ValueError(message) from None
+
+    return BeforeValidator(convert)
+
+
+def quantity(
+    unit: str,
+    description: str,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+) -> Any:
+    """Return an annotated float type for a physical quantity.
+
+    Parameters
+    ----------
+    unit
+        SI unit of the stored value, as a pint expression ("N/m", "m^5/N", "kg/m^4").
+    description
+        What the quantity is, with its symbol and equation number where it has one.
+    gt, ge, lt, le
+        Bounds on the SI value.
+    """
+    return Annotated[
+        float,
+        _converter(unit),
+        WithJsonSchema({**QUANTITY_JSON_SCHEMA, "unit": unit, "description": description}),
+        Field(description=description, gt=gt, ge=ge, lt=lt, le=le, json_schema_extra={"unit": unit}),
+    ]
+
+
+def unit_of(model: type, name: str) -> str:
+    """Return the SI unit declared for field ``name`` of a pydantic ``model`` ('' if none)."""
+    info = model.model_fields[name]  # type: ignore[attr-defined]
+    extra = info.json_schema_extra or {}
+    if isinstance(extra, dict):
+        return str(extra.get("unit", ""))
+    return ""

@@ -1,0 +1,446 @@
+"""Reading parameter sets: built-in names or TOML files, with per-value sources.
+
+A value in a parameter file is either plain (``rubber_stiffness = "200 kN/m"``) or a table that
+also records where it came from::
+
+    rubber_stiffness = { value = "200 kN/m", source = "parameters.md, HEM table" }
+
+Two conveniences apply to every ``hydraulic`` table:
+
+- ``base = "NAME"`` (a built-in mount name or a mount file path) starts from that mount's
+  ``[hydraulic]`` table; the keys given beside ``base`` override it;
+- a ``geometry`` sub-table describes the mount by geometry and fluid; the lumped parameters it
+  determines are derived from it (:func:`enginemount.components.hydraulic_mount.lumped_from_geometry`)
+  and may not be given as well.
+
+In a vehicle's mount, a ``hydraulic`` table without ``rubber_stiffness`` / ``rubber_damping``
+takes them from the mount's rate and damping along its main axis w (the rubber mount is the
+same rubber without fluid).
+
+Every error is collected and raised as one :class:`~enginemount.errors.ParameterError` whose
+lines name the field path, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ValidationError
+
+from enginemount.components.hydraulic_mount import lumped_from_geometry
+from enginemount.errors import ParameterError
+from enginemount.params.schema import (
+    DERIVED_FROM_GEOMETRY,
+    EngineMountLayout,
+    HydraulicGeometry,
+    HydraulicMountParameters,
+    MountFile,
+    VehicleParameters,
+)
+
+Kind = Literal["vehicle", "mount"]
+_FOLDERS = {"vehicle": "vehicles", "mount": "mounts"}
+DEFAULT_VEHICLE = "paper"
+DEFAULT_MOUNT = "default"
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A validated parameter set and where each of its values came from.
+
+    Attributes
+    ----------
+    model
+        The validated parameters (:class:`VehicleParameters` or :class:`MountFile`).
+    origin
+        ``"built-in NAME"`` or the file path it was read from.
+    sources
+        Field path (dotted) to the source text recorded in the file.
+    derived
+        Field path to a note, for values derived rather than given (geometry, defaults).
+    """
+
+    model: BaseModel
+    origin: str
+    sources: dict[str, str] = field(default_factory=dict)
+    derived: dict[str, str] = field(default_factory=dict)
+
+    def rows(self) -> list[tuple[str, Any, str, str]]:
+        """(path, SI value, unit, source) for every leaf value."""
+        out = []
+        for path, value, unit in iter_leaves(self.model):
+            source = self.sources.get(path) or self.derived.get(path, "")
+            out.append((path, value, unit, source))
+        return out
+
+    def to_json(self) -> str:
+        """The resolved set as JSON: values (SI), units and sources by field path."""
+        rows = self.rows()
+        return json.dumps(
+            {
+                "origin": self.origin,
+                "parameters": self.model.model_dump(mode="json"),
+                "units": {p: u for p, _, u, _ in rows if u},
+                "sources": {p: s for p, _, _, s in rows if s},
+            },
+            indent=2,
+        )
+
+
+def builtin_names(kind: Kind) -> list[str]:
+    """Names of the built-in parameter sets of one kind."""
+    folder = resources.files("enginemount.params") / "data" / _FOLDERS[kind]
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def _locate(name_or_path: str | Path, kind: Kind) -> tuple[Path, str]:
+    text = str(name_or_path)
+    path = Path(text).expanduser()
+    if path.is_file():
+        return path, str(path)
+    names = builtin_names(kind)
+    if text in names:
+        folder = resources.files("enginemount.params") / "data" / _FOLDERS[kind]
+        return Path(str(folder / f"{text}.toml")), f"built-in {text}"
+    if path.suffix == ".toml" or "/" in text or path.exists():
+        reason = "is a directory" if path.is_dir() else "does not exist"
+        raise ParameterError(f"{kind} file {text!r} {reason}")
+    raise ParameterError(
+        f"{kind} {text!r} is neither a file nor a built-in {kind} set; "
+        f"built-in {kind} sets: {', '.join(names)}"
+    )
+
+
+def _read_toml(path: Path, origin: str) -> dict[str, Any]:
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
+    except OSError as exc:
+        raise ParameterError(f"cannot read the file: {exc.strerror}", source=origin) from None
+
+
+def _strip_sources(tree: Any, prefix: str, sources: dict[str, str]) -> Any:
+    """Replace ``{value=..., source=...}`` leaves by their value, recording the source."""
+    if isinstance(tree, dict):
+        if "value" in tree and set(tree) <= {"value", "source"}:
+            if "source" in tree:
+                sources[prefix] = str(tree["source"])
+            return _strip_sources(tree["value"], prefix, sources)
+        return {k: _strip_sources(v, f"{prefix}.{k}" if prefix else k, sources) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return [_strip_sources(v, f"{prefix}[{i}]", sources) for i, v in enumerate(tree)]
+    return tree
+
+
+class _Collector:
+    """Collects located problems across a whole file before raising once."""
+
+    def __init__(self, origin: str) -> None:
+        self.origin = origin
+        self.problems: list[str] = []
+
+    def add(self, text: str) -> None:
+        self.problems.append(text)
+
+    def validation(self, exc: ValidationError, model: type[BaseModel], prefix: str, data: Any) -> None:
+        for error in exc.errors(include_url=False):
+            loc = tuple(error["loc"])
+            path = _join(prefix, loc)
+            kind = error["type"]
+            value = error.get("input")
+            if kind == "missing":
+                self.add(f"{path}: missing; {_describe(model, loc)}")
+            elif kind == "extra_forbidden":
+                allowed = _allowed_keys(model, loc[:-1])
+                self.add(f"{path} = {_show(value)}: unknown key; allowed here: {', '.join(allowed)}")
+            else:
+                message = error["msg"]
+                if message.startswith("Value error, "):
+                    message = message[len("Value error, ") :]
+                unit = _unit_at(model, loc)
+                suffix = f" (unit: {unit})" if unit else ""
+                if isinstance(value, dict) and not loc:
+                    self.add(f"{prefix or '(top level)'}: {message}")
+                elif isinstance(value, dict):
+                    self.add(f"{path}: {message}")
+                else:
+                    self.add(f"{path} = {_show(value)}: {message}{suffix}")
+
+    def raise_if_any(self) -> None:
+        if self.problems:
+            raise ParameterError(self.problems, source=self.origin)
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, float) and math.isnan(value):
+        return "nan"
+    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else repr(value)
+
+
+def _join(prefix: str, loc: tuple[Any, ...]) -> str:
+    path = prefix
+    for part in loc:
+        if isinstance(part, int):
+            path += f"[{part}]"
+        else:
+            path = f"{path}.{part}" if path else str(part)
+    return path or "(top level)"
+
+
+def _resolve_loc(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[type[BaseModel] | None, str]:
+    """The model that holds the last element of ``loc`` and that element's name."""
+    parts = list(loc)
+    current: type[BaseModel] | None = model
+    i = 0
+    while i < len(parts) - 1 and current is not None:
+        name = parts[i]
+        info = current.model_fields.get(name) if isinstance(name, str) else None
+        if info is None:
+            return None, ""
+        annotation = info.annotation
+        origin = getattr(annotation, "__origin__", None)
+        if origin is dict:
+            current = annotation.__args__[1]
+            i += 2
+            continue
+        current = annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
+        i += 1
+    if current is None or i >= len(parts):
+        return current, ""
+    return current, str(parts[i])
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
+    holder, _ = _resolve_loc(model, (*loc, "_"))
+    return sorted(holder.model_fields) if holder is not None else []
+
+
+def _unit_at(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    holder, name = _resolve_loc(model, loc)
+    if holder is None or name not in holder.model_fields:
+        return ""
+    extra = holder.model_fields[name].json_schema_extra
+    return str(extra.get("unit", "")) if isinstance(extra, dict) else ""
+
+
+def _describe(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
+    holder, name = _resolve_loc(model, loc)
+    if holder is None or name not in holder.model_fields:
+        return "required"
+    info = holder.model_fields[name]
+    unit = _unit_at(model, loc)
+    text = f"required: {info.description}" if info.description else "required"
+    return text + (f" [{unit}]" if unit else "")
+
+
+def _resolve_hydraulic(
+    table: Any,
+    path: str,
+    collector: _Collector,
+    sources: dict[str, str],
+    derived: dict[str, str],
+    seen: tuple[str, ...] = (),
+) -> dict[str, Any] | None:
+    """Expand ``base`` and ``geometry`` of one hydraulic table into lumped keys."""
+    if not isinstance(table, dict):
+        collector.add(f"{path} = {_show(table)}: must be a table of hydraulic mount parameters")
+        return None
+    table = dict(table)
+    merged: dict[str, Any] = {}
+    if "base" in table:
+        base = table.pop("base")
+        if not isinstance(base, str):
+            collector.add(f"{path}.base = {_show(base)}: must be a mount name or a mount file path")
+            return None
+        try:
+            base_path, base_origin = _locate(base, "mount")
+        except ParameterError as exc:
+            collector.add(f"{path}.base = {_show(base)}: {exc.problems[0]}")
+            return None
+        if base_origin in seen:
+            collector.add(f"{path}.base = {_show(base)}: circular reference")
+            return None
+        base_sources: dict[str, str] = {}
+        raw = _strip_sources(_read_toml(base_path, base_origin), "", base_sources)
+        base_table = _resolve_hydraulic(
+            raw.get("hydraulic"), f"{path}.base", collector, base_sources, derived, (*seen, base_origin)
+        )
+        if base_table is None:
+            return None
+        merged.update(base_table)
+        for key, text in base_sources.items():
+            if key.startswith("hydraulic."):
+                sources.setdefault(f"{path}.{key[len('hydraulic.'):]}", f"{text} (via {base_origin})")
+    if "geometry" in table:
+        geometry = table.pop("geometry")
+        clashes = [k for k in table if k in DERIVED_FROM_GEOMETRY]
+        for key in clashes:
+            collector.add(
+                f"{path}.{key} = {_show(table[key])}: given together with {path}.geometry, which "
+                f"derives it; give one or the other"
+            )
+        if clashes:
+            return None
+        try:
+            validated = HydraulicGeometry.model_validate(geometry)
+        except ValidationError as exc:
+            collector.validation(exc, HydraulicGeometry, f"{path}.geometry", geometry)
+            return None
+        values = lumped_from_geometry(**validated.model_dump())
+        for key in values:
+            derived[f"{path}.{key}"] = f"derived from {path}.geometry (docs/hydraulic-mount.md)"
+            merged.pop(key, None)
+        merged.update(values)
+    merged.update(table)
+    return merged
+
+
+def _prepare(data: dict[str, Any], kind: Kind, collector: _Collector, sources: dict[str, str], derived: dict[str, str]) -> dict[str, Any]:
+    data = dict(data)
+    if kind == "mount":
+        if "hydraulic" not in data:
+            collector.add("hydraulic: missing; a mount file needs a [hydraulic] table")
+            return data
+        resolved = _resolve_hydraulic(data["hydraulic"], "hydraulic", collector, sources, derived)
+        if resolved is not None:
+            data["hydraulic"] = resolved
+        return data
+    mounts = data.get("mounts")
+    if isinstance(mounts, dict):
+        new_mounts = {}
+        for name, mount in mounts.items():
+            if not isinstance(mount, dict):
+                new_mounts[name] = mount
+                continue
+            mount = dict(mount)
+            prefix = f"mounts.{name}"
+            if "hydraulic" in mount:
+                own = mount["hydraulic"]
+                resolved = _resolve_hydraulic(own, f"{prefix}.hydraulic", collector, sources, derived)
+                if resolved is not None:
+                    # the rubber part along w is the mount's own rate there, unless the
+                    # mount's hydraulic table itself (not its base) says otherwise
+                    for key, axis_key in (("rubber_stiffness", "rates"), ("rubber_damping", "damping")):
+                        values = mount.get(axis_key)
+                        if key not in own and isinstance(values, list) and len(values) == 3:
+                            resolved[key] = values[2]
+                            path = f"{prefix}.hydraulic.{key}"
+                            sources.pop(path, None)
+                            derived[path] = f"= {prefix}.{axis_key}[2] (the rubber along the main axis w)"
+                    mount["hydraulic"] = resolved
+            new_mounts[name] = mount
+        data["mounts"] = new_mounts
+    return data
+
+
+def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
+    collector = _Collector(origin)
+    sources: dict[str, str] = {}
+    data = _strip_sources(data, "", sources)
+    data = _prepare(data, kind, collector, sources, derived := {})
+    model_cls: type[BaseModel] = VehicleParameters if kind == "vehicle" else MountFile
+    model = None
+    try:
+        model = model_cls.model_validate(data)
+    except ValidationError as exc:
+        collector.validation(exc, model_cls, "", data)
+    collector.raise_if_any()
+    assert model is not None
+    return ParameterSet(model=model, origin=origin, sources=sources, derived=derived)
+
+
+def load(name_or_path: str | Path | None, kind: Kind) -> ParameterSet:
+    """Load a built-in parameter set by name, or a TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path
+        A built-in name (see :func:`builtin_names`) or a path; ``None`` means the default
+        (``paper`` for vehicles, ``default`` for mounts).
+    kind
+        ``"vehicle"`` or ``"mount"``.
+
+    Raises
+    ------
+    ParameterError
+        Listing every problem found, each with its field path, value and what is allowed.
+    """
+    if name_or_path is None:
+        name_or_path = DEFAULT_VEHICLE if kind == "vehicle" else DEFAULT_MOUNT
+    path, origin = _locate(name_or_path, kind)
+    return _validate(_read_toml(path, origin), kind, origin)
+
+
+def load_vehicle(name_or_path: str | Path | None = None) -> ParameterSet:
+    """Load a vehicle parameter set (default: the built-in ``paper``)."""
+    return load(name_or_path, "vehicle")
+
+
+def load_mount(name_or_path: str | Path | None = None) -> ParameterSet:
+    """Load a standalone mount file (default: the built-in ``default`` mount)."""
+    return load(name_or_path, "mount")
+
+
+def from_dict(data: dict[str, Any], kind: Kind, origin: str = "<dict>") -> ParameterSet:
+    """Validate a parameter set given as a dictionary (as parsed from TOML)."""
+    return _validate(data, kind, origin)
+
+
+def iter_leaves(model: BaseModel, prefix: str = "") -> list[tuple[str, Any, str]]:
+    """(path, value, unit) for every leaf of a validated parameter model."""
+    rows: list[tuple[str, Any, str]] = []
+    for name, info in type(model).model_fields.items():
+        value = getattr(model, name)
+        path = f"{prefix}.{name}" if prefix else name
+        extra = info.json_schema_extra if isinstance(info.json_schema_extra, dict) else {}
+        unit = str(extra.get("unit", ""))
+        if isinstance(value, BaseModel):
+            rows.extend(iter_leaves(value, path))
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                if isinstance(item, BaseModel):
+                    rows.extend(iter_leaves(item, f"{path}.{key}"))
+                else:
+                    rows.append((f"{path}.{key}", item, unit))
+        elif isinstance(value, tuple) and value and isinstance(value[0], tuple):
+            for i, item in enumerate(value):
+                rows.append((f"{path}[{i}]", list(item), unit))
+        elif isinstance(value, tuple):
+            rows.append((path, list(value), unit))
+        else:
+            rows.append((path, value, unit))
+    return rows
+
+
+def mount_of(parameters: ParameterSet, mount: str | None) -> tuple[str, HydraulicMountParameters]:
+    """The hydraulic mount called ``mount`` of a vehicle set (or a mount file's mount)."""
+    model = parameters.model
+    if isinstance(model, MountFile):
+        return model.name or "mount", model.hydraulic
+    assert isinstance(model, VehicleParameters)
+    mounts: dict[str, EngineMountLayout] = model.mounts
+    if mount is None:
+        name = next(iter(mounts))
+        return name, mounts[name].hydraulic
+    if mount not in mounts:
+        raise ParameterError(
+            f"mount {mount!r} is not in {parameters.origin}; its mounts: {', '.join(mounts)}"
+        )
+    return mount, mounts[mount].hydraulic
+
+
+def json_schema(kind: Kind) -> dict[str, Any]:
+    """JSON Schema of a vehicle or mount parameter file, for editors."""
+    model_cls: type[BaseModel] = VehicleParameters if kind == "vehicle" else MountFile
+    schema = model_cls.model_json_schema(mode="validation")
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = f"enginemount {kind} parameter file"
+    return schema

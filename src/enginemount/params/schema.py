@@ -1,0 +1,210 @@
+"""Validated parameter models (pydantic), SI units inside.
+
+Each field declares its unit and description here; each value's *source* is recorded in the
+parameter file it came from (see :mod:`enginemount.params.loading`). Symbols and equation
+numbers refer to the source paper as restated in ``model-notes.md`` section 3.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+
+from enginemount.params.fields import quantity
+from enginemount.units import to_si
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ---------------------------------------------------------------- hydraulic mount (lumped)
+class HydraulicMountParameters(_Strict):
+    """Lumped parameters of one hydraulic engine mount, paper eqs (1)-(8).
+
+    The rubber mount used for comparison is the same ``rubber_stiffness`` and
+    ``rubber_damping`` without the fluid.
+    """
+
+    rubber_stiffness: quantity("N/m", "k_r: stiffness of the main rubber, eq. (7)", gt=0)
+    rubber_damping: quantity("N*s/m", "c_r: viscous damping of the main rubber, eq. (7)", ge=0)
+    upper_chamber_compliance: quantity(
+        "m^5/N", "C1: volumetric compliance of the upper (pumping) chamber, eq. (1)", gt=0
+    )
+    lower_chamber_compliance: quantity(
+        "m^5/N", "C2: volumetric compliance of the lower chamber (bellows), eq. (2)", gt=0
+    )
+    track_inertia: quantity("kg/m^4", "I_i: fluid inertance of the inertia track, eq. (3)", gt=0)
+    track_resistance: quantity(
+        "N*s/m^5", "R_i: laminar flow resistance of the inertia track, eq. (3)", ge=0
+    )
+    track_turbulent_resistance: quantity(
+        "N*s^2/m^8", "R_i': turbulent (quadratic) resistance of the inertia track, eq. (3)", ge=0
+    )
+    decoupler_inertia: quantity(
+        "kg/m^4", "I_d: inertance of the decoupler (disk and fluid column), eq. (4)", gt=0
+    )
+    decoupler_resistance: quantity(
+        "N*s/m^5", "R_d: laminar flow resistance of the decoupler, eqs (4), (7)", ge=0
+    )
+    decoupler_turbulent_resistance: quantity(
+        "N*s^2/m^8", "R_d': turbulent resistance of the decoupler, eqs (4), (7)", ge=0
+    )
+    pumping_area: quantity("m^2", "A_p: effective pumping area of the main rubber, eqs (1), (7)", gt=0)
+    decoupler_area: quantity("m^2", "A_d: area of the decoupler disk, eqs (6)-(8)", gt=0)
+    stop_resistance: quantity(
+        "N*s/m^5", "R0: scale of the flow-stop resistance R_add, eq. (5)", ge=0
+    )
+    stop_position_scale: quantity("m", "X0: decoupler position scale in R_add, eq. (5)", gt=0)
+    stop_flow_scale: quantity("m^3/s", "Q0: decoupler flow scale in R_add, eq. (5)", gt=0)
+    decoupler_gap: quantity("m", "X_d,max: free travel of the decoupler to either stop, eq. (8)", gt=0)
+    area_switch_width: quantity("m", "X1: position width of the area switch A_d,fnc, eq. (8)", gt=0)
+    area_switch_pressure: quantity("Pa", "P0: pressure scale of the area switch A_d,fnc, eq. (8)", gt=0)
+    decoupler_mode: Literal["floating", "blocked"] = Field(
+        "floating",
+        description=(
+            "'floating': the decoupler disk moves, eqs (4)-(8). 'blocked': the disk is fixed "
+            "in the partition (a fixed-decoupler mount; Q_d = 0 and A_d,fnc = 0), which leaves "
+            "the classic inertia-track mount."
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _areas(self) -> HydraulicMountParameters:
+        if self.decoupler_area >= self.pumping_area:
+            raise ValueError(
+                f"decoupler_area = {self.decoupler_area:g} m^2 must be smaller than "
+                f"pumping_area = {self.pumping_area:g} m^2 (the disk sits inside the partition)"
+            )
+        return self
+
+
+class HydraulicGeometry(_Strict):
+    """Geometry and fluid of a hydraulic mount, converted to lumped parameters.
+
+    The formulas are in :func:`enginemount.components.hydraulic_mount.lumped_from_geometry`
+    and in ``docs/hydraulic-mount.md``.
+    """
+
+    fluid_density: quantity("kg/m^3", "rho: density of the glycol-water fill", gt=0)
+    fluid_viscosity: quantity("Pa*s", "mu: dynamic viscosity of the fill", gt=0)
+    pumping_diameter: quantity("m", "effective diameter of the pumping piston (gives A_p)", gt=0)
+    upper_chamber_compliance: quantity("m^5/N", "C1: upper-chamber volumetric compliance", gt=0)
+    lower_chamber_compliance: quantity("m^5/N", "C2: lower-chamber volumetric compliance", gt=0)
+    track_length: quantity("m", "length of the inertia track", gt=0)
+    track_diameter: quantity("m", "hydraulic diameter of the inertia track", gt=0)
+    track_loss_coefficient: quantity(
+        "", "K_i: sum of the track's turbulent loss coefficients (entry, exit, bends)", ge=0
+    )
+    decoupler_diameter: quantity("m", "diameter of the decoupler disk (gives A_d)", gt=0)
+    decoupler_gap: quantity("m", "X_d,max: free travel of the disk to either stop", gt=0)
+    decoupler_disk_mass: quantity("kg", "mass of the decoupler disk", ge=0)
+    decoupler_hole_count: Annotated[int, Field(gt=0, description="number of holes in each cage plate")]
+    decoupler_hole_diameter: quantity("m", "diameter of the holes in the decoupler cage plates", gt=0)
+    decoupler_plate_thickness: quantity("m", "thickness of each of the two cage plates", gt=0)
+    decoupler_loss_coefficient: quantity(
+        "", "K_d: turbulent loss coefficient of the cage holes (both plates together)", ge=0
+    )
+
+
+DERIVED_FROM_GEOMETRY = (
+    "upper_chamber_compliance",
+    "lower_chamber_compliance",
+    "track_inertia",
+    "track_resistance",
+    "track_turbulent_resistance",
+    "decoupler_inertia",
+    "decoupler_resistance",
+    "decoupler_turbulent_resistance",
+    "pumping_area",
+    "decoupler_area",
+    "decoupler_gap",
+)
+
+
+# ---------------------------------------------------------------- vectors with units
+def _vector(unit: str, length: int) -> Any:
+    def convert(value: Any) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            raise ValueError(f"expected a list of {length} values in {unit}")
+        out = []
+        for i, item in enumerate(value):
+            try:
+                out.append(to_si(item, unit, what=f"[{i}]"))
+            except Exception as exc:  # noqa: BLE001 - re-raised as a located ValueError
+                raise ValueError(str(exc)) from None
+        return tuple(out)
+
+    return Annotated[
+        tuple[float, ...],
+        BeforeValidator(convert),
+        Field(json_schema_extra={"unit": unit}),
+    ]
+
+
+class EngineMountLayout(_Strict):
+    """One engine mount of a vehicle: where it sits, how it is oriented, its rates.
+
+    The local axes are u, v, w; the mount acts hydraulically along w (its main axis) and as
+    rubber along u and v. ``axes`` holds u, v, w as unit vectors in vehicle axes (ISO 8855:
+    x forward, y left, z up).
+    """
+
+    position: _vector("m", 3) = Field(
+        description="mount point relative to the engine centre of mass, vehicle axes"
+    )
+    axes: tuple[_vector("", 3), _vector("", 3), _vector("", 3)] = Field(
+        description="local axes u, v, w of the mount as unit vectors in vehicle axes"
+    )
+    rates: _vector("N/m", 3) = Field(description="rubber rates along u, v, w")
+    damping: _vector("N*s/m", 3) = Field(description="rubber damping along u, v, w")
+    type: Literal["hydraulic", "rubber"] = Field(
+        description="'hydraulic': the hydraulic mount along w; 'rubber': rubber along w"
+    )
+    hydraulic: HydraulicMountParameters = Field(
+        description="the hydraulic mount along w (its rubber part is the mount's rubber)"
+    )
+
+    @model_validator(mode="after")
+    def _orthonormal(self) -> EngineMountLayout:
+        for i, axis in enumerate(self.axes):
+            norm = math.sqrt(sum(c * c for c in axis))
+            if abs(norm - 1.0) > 1e-6:
+                raise ValueError(f"axes[{i}] = {list(axis)} has length {norm:.6g}; must be a unit vector")
+        for i in range(3):
+            for j in range(i + 1, 3):
+                dot = sum(a * b for a, b in zip(self.axes[i], self.axes[j], strict=True))
+                if abs(dot) > 1e-6:
+                    raise ValueError(f"axes[{i}] and axes[{j}] are not orthogonal (dot = {dot:.3g})")
+        for i, value in enumerate(self.rates):
+            if not value > 0:
+                raise ValueError(f"rates[{i}] = {value:g} N/m must be > 0")
+        for i, value in enumerate(self.damping):
+            if not value >= 0:
+                raise ValueError(f"damping[{i}] = {value:g} N*s/m must be >= 0")
+        return self
+
+
+class VehicleParameters(_Strict):
+    """A vehicle parameter set. This release defines its engine mounts; the body, wheels,
+    engine inertia and crank train are added with the full-vehicle model."""
+
+    name: str = Field(description="name of the set")
+    description: str = Field(description="what the set is and where it comes from")
+    mounts: dict[str, EngineMountLayout] = Field(description="engine mounts by name")
+
+    @model_validator(mode="after")
+    def _some_mounts(self) -> VehicleParameters:
+        if not self.mounts:
+            raise ValueError("mounts: a vehicle needs at least one engine mount")
+        return self
+
+
+class MountFile(_Strict):
+    """A standalone mount file: one ``[hydraulic]`` table."""
+
+    name: str = Field("", description="name of the mount")
+    description: str = Field("", description="what the mount is and where it comes from")
+    hydraulic: HydraulicMountParameters

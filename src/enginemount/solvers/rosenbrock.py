@@ -1,0 +1,330 @@
+"""A compiled, adaptive, L-stable Rosenbrock integrator (RODAS4) with state scaling.
+
+The hydraulic mount's flow-stop term makes the equations stiff (time constants I_d/R_add of
+microseconds, model-notes section 3), so explicit methods crawl. RODAS4 (Hairer & Wanner,
+*Solving Ordinary Differential Equations II*, 2nd ed., Springer 1996, section IV.7; the
+coefficients of their code ``rodas.f``, in the formulation of Sandu et al., *Atmos. Environ.*
+31 (1997) 3459) is a six-stage, order-4, stiffly accurate method with an order-3 embedded
+error estimate. It needs one Jacobian and one LU factorisation per step and no Newton
+iteration, which suits small dense systems (5 to a few dozen states).
+
+Contract (the "system" a solver sees; it knows nothing of mounts or vehicles):
+
+``rhs(t, y, p, dydt)``
+    writes dy/dt at time t for state y and packed parameter vector p;
+``jac(t, y, p, J)``
+    writes the Jacobian d(dy/dt)/dy (n x n, C order).
+
+Both are numba functions compiled with the signatures :data:`RHS_SIGNATURE` and
+:data:`JAC_SIGNATURE`; they are passed as first-class functions, so the integrator is compiled
+once and cached on disk for every model.
+
+States are integrated in scaled form z = y / scale, so that the error norm and the pivoting
+of the LU factorisation see quantities of order one whatever their units (pressures of 1e5 Pa
+next to flows of 1e-5 m^3/s). ``atol`` is therefore relative to ``scale``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+
+RHS_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[::1])
+JAC_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[:, ::1])
+OUTPUT_SIGNATURE = RHS_SIGNATURE
+RhsType = types.FunctionType(RHS_SIGNATURE)
+JacType = types.FunctionType(JAC_SIGNATURE)
+
+# RODAS4 coefficients (Hairer & Wanner 1996, rodas.f, METH=1), Sandu's formulation:
+#   G = I/(h*GAMMA) - J
+#   G k_i = f(t + ALPHA_i h, y + sum_j A_ij k_j) + sum_j C_ij/h k_j + GAMMA_i h df/dt
+#   y_new = y + sum_i M_i k_i ;  err = k_6
+GAMMA = 0.25
+ALPHA = np.array([0.0, 0.386, 0.210, 0.630, 1.0, 1.0])
+GAMMAS = np.array([0.25, -0.1043, 0.1035, -0.3620000000000023e-01, 0.0, 0.0])
+A = np.zeros((6, 6))
+A[1, 0] = 0.1544000000000000e01
+A[2, 0] = 0.9466785280815826
+A[2, 1] = 0.2557011698983284
+A[3, 0] = 0.3314825187068521e01
+A[3, 1] = 0.2896124015972201e01
+A[3, 2] = 0.9986419139977817
+A[4, 0] = 0.1221224509226641e01
+A[4, 1] = 0.6019134481288629e01
+A[4, 2] = 0.1253708332932087e02
+A[4, 3] = -0.6878860361058950
+A[5, :4] = A[4, :4]
+A[5, 4] = 1.0
+C = np.zeros((6, 6))
+C[1, 0] = -0.5668800000000000e01
+C[2, 0] = -0.2430093356833875e01
+C[2, 1] = -0.2063599157091915
+C[3, 0] = -0.1073529058151375
+C[3, 1] = -0.9594562251023355e01
+C[3, 2] = -0.2047028614809616e02
+C[4, 0] = 0.7496443313967647e01
+C[4, 1] = -0.1024680431464352e02
+C[4, 2] = -0.3399990352819905e02
+C[4, 3] = 0.1170890893206160e02
+C[5, 0] = 0.8083246795921522e01
+C[5, 1] = -0.7981132988064893e01
+C[5, 2] = -0.3152159432874371e02
+C[5, 3] = 0.1631930543123136e02
+C[5, 4] = -0.6058818238834054e01
+M = np.array([A[4, 0], A[4, 1], A[4, 2], A[4, 3], 1.0, 1.0])
+ORDER = 4.0
+
+#: Status codes returned by the compiled routines.
+SUCCESS = 0
+STEP_TOO_SMALL = -1
+TOO_MANY_STEPS = -2
+SINGULAR = -3
+NOT_FINITE = -4
+
+STATUS_TEXT = {
+    SUCCESS: "success",
+    STEP_TOO_SMALL: "step size fell below the roundoff limit",
+    TOO_MANY_STEPS: "maximum number of steps exceeded",
+    SINGULAR: "iteration matrix repeatedly singular",
+    NOT_FINITE: "solution became non-finite",
+}
+
+# Layout of the statistics vector ``stats`` (float64, length N_STATS).
+STAT_STEPS, STAT_REJECTED, STAT_RHS, STAT_JAC, STAT_H = range(5)
+N_STATS = 5
+
+
+@njit(cache=True)
+def lu_factor(a: np.ndarray, piv: np.ndarray) -> bool:
+    """LU factorisation with partial pivoting in place; returns False if singular."""
+    n = a.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            v = abs(a[i, k])
+            if v > big:
+                big = v
+                p = i
+        piv[k] = p
+        if big == 0.0 or not math.isfinite(big):
+            return False
+        if p != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            a[i, k] *= inv
+            f = a[i, k]
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+    return True
+
+
+@njit(cache=True)
+def lu_solve(a: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
+    """Solve with the factors of :func:`lu_factor`, overwriting ``b``."""
+    n = a.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= a[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= a[i, j] * b[j]
+        b[i] = s / a[i, i]
+
+
+@njit(cache=True)
+def _f_scaled(rhs, t, z, p, scale, ytmp, out):  # noqa: ANN001, ANN202 - compiled helper
+    for i in range(z.shape[0]):
+        ytmp[i] = z[i] * scale[i]
+    rhs(t, ytmp, p, out)
+    for i in range(z.shape[0]):
+        out[i] /= scale[i]
+
+
+@njit(cache=True, nogil=True)
+def advance(
+    rhs,  # noqa: ANN001 - first-class compiled function
+    jac,  # noqa: ANN001
+    t: float,
+    z: np.ndarray,
+    t_end: float,
+    p: np.ndarray,
+    scale: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    stats: np.ndarray,
+) -> int:
+    """Advance scaled state ``z`` in place from ``t`` to exactly ``t_end``.
+
+    The step to try first is ``stats[STAT_H]``, and the step the controller proposes next is
+    left there, so successive calls continue smoothly. Returns a status code.
+    """
+    n = z.shape[0]
+    k = np.zeros((6, n))
+    f0 = np.empty(n)
+    ft = np.empty(n)
+    fs = np.empty(n)
+    zs = np.empty(n)
+    znew = np.empty(n)
+    ytmp = np.empty(n)
+    jy = np.empty((n, n))
+    g = np.empty((n, n))
+    piv = np.zeros(n, dtype=np.int64)
+    roundoff = 2.220446049250313e-16
+    h_try = min(stats[STAT_H], h_max)
+    if not h_try > 0.0:
+        h_try = min(1e-6, t_end - t)
+    steps = 0
+    while t < t_end:
+        if steps >= max_steps:
+            stats[STAT_H] = h_try
+            return TOO_MANY_STEPS
+        h = h_try
+        last = False
+        if t + 1.0001 * h >= t_end:
+            h = t_end - t
+            last = True
+        # Jacobian in scaled variables and df/dt by a forward difference in t.
+        for i in range(n):
+            ytmp[i] = z[i] * scale[i]
+        jac(t, ytmp, p, jy)
+        stats[STAT_JAC] += 1.0
+        for i in range(n):
+            for j in range(n):
+                jy[i, j] = jy[i, j] * scale[j] / scale[i]
+        _f_scaled(rhs, t, z, p, scale, ytmp, f0)
+        delta = math.sqrt(roundoff) * max(1e-5, abs(t))
+        _f_scaled(rhs, t + delta, z, p, scale, ytmp, ft)
+        for i in range(n):
+            ft[i] = (ft[i] - f0[i]) / delta
+        stats[STAT_RHS] += 2.0
+        rejected = False
+        while True:  # try step h; shrink until accepted
+            if h < 10.0 * roundoff * max(1.0, abs(t)):
+                stats[STAT_H] = h
+                return STEP_TOO_SMALL
+            if steps >= max_steps:
+                stats[STAT_H] = h
+                return TOO_MANY_STEPS
+            steps += 1
+            stats[STAT_STEPS] += 1.0
+            inv_hg = 1.0 / (h * GAMMA)
+            for i in range(n):
+                for j in range(n):
+                    g[i, j] = -jy[i, j]
+                g[i, i] += inv_hg
+            if not lu_factor(g, piv):
+                stats[STAT_REJECTED] += 1.0
+                h *= 0.5
+                last = False
+                rejected = True
+                continue
+            for s in range(6):
+                if s == 0:
+                    for i in range(n):
+                        fs[i] = f0[i]
+                else:
+                    for i in range(n):
+                        acc = z[i]
+                        for j in range(s):
+                            acc += A[s, j] * k[j, i]
+                        zs[i] = acc
+                    _f_scaled(rhs, t + ALPHA[s] * h, zs, p, scale, ytmp, fs)
+                    stats[STAT_RHS] += 1.0
+                for i in range(n):
+                    acc = fs[i] + GAMMAS[s] * h * ft[i]
+                    for j in range(s):
+                        acc += C[s, j] / h * k[j, i]
+                    k[s, i] = acc
+                lu_solve(g, piv, k[s])
+            err = 0.0
+            finite = True
+            for i in range(n):
+                acc = z[i]
+                for j in range(6):
+                    acc += M[j] * k[j, i]
+                znew[i] = acc
+                sk = atol + rtol * max(abs(z[i]), abs(acc))
+                e = k[5, i] / sk
+                err += e * e
+                if not math.isfinite(acc):
+                    finite = False
+            err = math.sqrt(err / n)
+            if not finite or not math.isfinite(err):
+                stats[STAT_REJECTED] += 1.0
+                h *= 0.25
+                last = False
+                rejected = True
+                continue
+            fac = min(6.0, max(0.2, 0.9 / max(err, 1e-10) ** (1.0 / ORDER)))
+            if err <= 1.0:
+                t = t_end if last else t + h
+                for i in range(n):
+                    z[i] = znew[i]
+                if rejected:
+                    fac = min(fac, 1.0)
+                proposal = min(h * fac, h_max)
+                # a step clipped to land on t_end says little about the next one
+                h_try = max(proposal, h_try) if last and proposal < h_try else proposal
+                break
+            stats[STAT_REJECTED] += 1.0
+            h *= 0.1 if rejected else fac
+            rejected = True
+            last = False
+        stats[STAT_H] = h_try
+    return SUCCESS
+
+
+@njit(cache=True, nogil=True)
+def integrate(
+    rhs,  # noqa: ANN001
+    jac,  # noqa: ANN001
+    y0: np.ndarray,
+    t_out: np.ndarray,
+    p: np.ndarray,
+    scale: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    y_out: np.ndarray,
+    stats: np.ndarray,
+) -> int:
+    """Integrate from ``t_out[0]`` (state ``y0``) through each time of ``t_out``.
+
+    Writes the state at each ``t_out[k]`` into ``y_out[k]`` (landing on each time exactly,
+    no interpolation). Returns a status code; on failure the rows not reached are NaN.
+    """
+    n = y0.shape[0]
+    z = np.empty(n)
+    for i in range(n):
+        z[i] = y0[i] / scale[i]
+        y_out[0, i] = y0[i]
+    for r in range(1, t_out.shape[0]):
+        for i in range(n):
+            y_out[r, i] = math.nan
+    for r in range(1, t_out.shape[0]):
+        status = advance(rhs, jac, t_out[r - 1], z, t_out[r], p, scale, rtol, atol, h_max, max_steps, stats)
+        if status != SUCCESS:
+            return status
+        for i in range(n):
+            y_out[r, i] = z[i] * scale[i]
+    return SUCCESS
