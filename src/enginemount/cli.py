@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import click
@@ -61,8 +60,20 @@ def main() -> None:
 
 
 @main.command("params")
-@click.option("--vehicle", "vehicle", default=None, metavar="NAME|FILE", help="Vehicle set (built-in name or TOML file). Default: paper.")
-@click.option("--mount-file", "mount_file", default=None, metavar="FILE", help="Show a mount file (or built-in mount name) instead of a vehicle.")
+@click.option(
+    "--vehicle",
+    "vehicle",
+    default=None,
+    metavar="NAME|FILE",
+    help="Vehicle set (built-in name or TOML file). Default: paper.",
+)
+@click.option(
+    "--mount-file",
+    "mount_file",
+    default=None,
+    metavar="FILE",
+    help="Show a mount file (or built-in mount name) instead of a vehicle.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON: values (SI), units and sources.")
 @_guard
 def params_command(vehicle: str | None, mount_file: str | None, as_json: bool) -> None:
@@ -95,7 +106,13 @@ def _show_value(value: Any) -> str:
 
 
 @main.command("schema")
-@click.option("--kind", type=click.Choice(["vehicle", "mount"]), default="vehicle", show_default=True, help="Which file the schema describes.")
+@click.option(
+    "--kind",
+    type=click.Choice(["vehicle", "mount"]),
+    default="vehicle",
+    show_default=True,
+    help="Which file the schema describes.",
+)
 @click.option("--out", "out", default=None, metavar="FILE", help="Write to FILE instead of standard output.")
 @_guard
 def schema_command(kind: str, out: str | None) -> None:
@@ -116,18 +133,66 @@ def schema_command(kind: str, out: str | None) -> None:
 @main.command("mount-stiffness")
 @click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set whose mount is tested. Default: paper.")
 @click.option("--mount", "mount", default=None, metavar="NAME", help="Mount of the vehicle set (default: its first).")
-@click.option("--mount-file", "mount_file", default=None, metavar="FILE", help="A mount file with a [hydraulic] table (or a built-in mount name).")
-@click.option("--amplitude", "amplitudes", multiple=True, metavar="QTY", help="Displacement amplitude, repeatable; bare numbers in m. Default: 1 mm and 0.1 mm.")
+@click.option(
+    "--mount-file",
+    "mount_file",
+    default=None,
+    metavar="FILE",
+    help="A mount file with a [hydraulic] table (or a built-in mount name).",
+)
+@click.option(
+    "--amplitude",
+    "amplitudes",
+    multiple=True,
+    metavar="QTY",
+    help="Displacement amplitude, repeatable; bare numbers in m. Default: 1 mm and 0.1 mm.",
+)
 @click.option("--freq-min", default="1", show_default=True, metavar="QTY", help="Lowest frequency; bare numbers in Hz.")
-@click.option("--freq-max", default="50", show_default=True, metavar="QTY", help="Highest frequency; bare numbers in Hz.")
+@click.option(
+    "--freq-max", default="50", show_default=True, metavar="QTY", help="Highest frequency; bare numbers in Hz."
+)
 @click.option("--points", default=40, show_default=True, type=int, help="Number of frequencies.")
-@click.option("--spacing", type=click.Choice(["linear", "log"]), default="log", show_default=True, help="Frequency spacing.")
-@click.option("--branches", is_flag=True, help="Also start from both decoupler stops and from up and down sweeps; report every distinct periodic response (adds a 'branch' column).")
-@click.option("--csv", "csv_path", default=None, metavar="FILE", help="Write amplitude_m,frequency_hz,stiffness_n_per_m,loss_angle_deg[,branch].")
-@click.option("--plot", "plot_path", default=None, metavar="FILE", help="Write a PNG of stiffness and loss angle against frequency.")
+@click.option(
+    "--spacing", type=click.Choice(["linear", "log"]), default="log", show_default=True, help="Frequency spacing."
+)
+@click.option(
+    "--branches",
+    is_flag=True,
+    help=(
+        "Also start from both decoupler stops and from up and down sweeps; report every "
+        "distinct periodic response (adds a 'branch' column)."
+    ),
+)
+@click.option(
+    "--csv",
+    "csv_path",
+    default=None,
+    metavar="FILE",
+    help="Write amplitude_m,frequency_hz,stiffness_n_per_m,loss_angle_deg[,branch].",
+)
+@click.option(
+    "--plot",
+    "plot_path",
+    default=None,
+    metavar="FILE",
+    help="Write a PNG of stiffness and loss angle against frequency.",
+)
 @click.option("--netcdf", "netcdf_path", default=None, metavar="FILE", help="Write the full result Dataset (netCDF).")
-@click.option("--tolerance", default=1e-5, show_default=True, type=float, help="Steady-state tolerance (estimated remaining relative change).")
+@click.option(
+    "--tolerance",
+    default=1e-5,
+    show_default=True,
+    type=float,
+    help="Steady-state tolerance (estimated remaining relative change).",
+)
 @click.option("--rtol", default=1e-7, show_default=True, type=float, help="Integrator relative tolerance.")
+@click.option(
+    "--max-periods",
+    default=2000,
+    show_default=True,
+    type=int,
+    help="Periods after which a point without a steady state is declared failed.",
+)
 @click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
 @click.option("--quiet", is_flag=True, help="No progress bar and no table.")
 @_guard
@@ -146,6 +211,7 @@ def mount_stiffness_command(
     netcdf_path: str | None,
     tolerance: float,
     rtol: float,
+    max_periods: int,
     workers: int | None,
     quiet: bool,
 ) -> None:
@@ -177,6 +243,8 @@ def mount_stiffness_command(
         raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
     if not (1e-12 < rtol < 1e-2):
         raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
+    if max_periods < 3:
+        raise InputError(f"--max-periods = {max_periods}: must be >= 3")
     if workers is not None and workers < 1:
         raise InputError(f"--workers = {workers}: must be >= 1")
     outputs = {"--csv": csv_path, "--plot": plot_path, "--netcdf": netcdf_path}
@@ -184,17 +252,16 @@ def mount_stiffness_command(
         if path is not None:
             check_writable(path, option)
 
-    if mount_file is not None:
-        parameters = loading.load_mount(mount_file)
-    else:
-        parameters = loading.load_vehicle(vehicle)
+    parameters = loading.load_mount(mount_file) if mount_file is not None else loading.load_vehicle(vehicle)
     name, hydraulic = loading.mount_of(parameters, mount)
     frequencies = np.linspace(low, high, points) if spacing == "linear" else np.geomspace(low, high, points)
-    settings = SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance)
+    settings = SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, max_periods=max_periods)
     n_runs = len(values) * points * (5 if branches else 1)
 
     if quiet or not sys.stderr.isatty():
-        result = dynamic_stiffness(hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name)
+        result = dynamic_stiffness(
+            hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name
+        )
     else:
         from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
 
@@ -221,7 +288,7 @@ def mount_stiffness_command(
         save_figure(plot_dynamic_stiffness(result), plot_path)
     if not quiet:
         _print_rows(columns, rows, name, parameters.origin)
-        for option, path in outputs.items():
+        for path in outputs.values():
             if path is not None:
                 click.echo(f"wrote {path}")
     if result.attrs["n_failures"]:

@@ -53,8 +53,7 @@ def to_si(value: Any, unit: str, what: str = "value") -> float:
         number = _parse(value, unit, what)
     else:
         raise InputError(
-            f"{what} = {value!r}: expected a number or a quantity string in {unit}, "
-            f"got {type(value).__name__}"
+            f"{what} = {value!r}: expected a number or a quantity string in {unit}, got {type(value).__name__}"
         )
     if not math.isfinite(number):
         raise InputError(f"{what} = {value!r}: must be a finite number (in {unit})")
@@ -80,6 +79,5 @@ def _parse(text: str, unit: str, what: str) -> float:
         return float(quantity.to(unit).magnitude)
     except pint.errors.DimensionalityError:
         raise InputError(
-            f"{what} = {text!r}: has units of {quantity.units:~}, which cannot be "
-            f"converted to {unit}"
+            f"{what} = {text!r}: has units of {quantity.units:~}, which cannot be converted to {unit}"
         ) from None

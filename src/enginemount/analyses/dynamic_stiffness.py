@@ -102,12 +102,12 @@ def _check_inputs(amplitudes: Sequence[float], frequencies: Sequence[float]) -> 
         raise InputError("amplitude: give at least one amplitude")
     if f.ndim != 1 or f.size == 0:
         raise InputError("frequency: give at least one frequency")
-    for value in a:
+    for value in a.tolist():
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"amplitude = {value!r} m: must be a finite number > 0")
         if value > 0.05:
             raise InputError(f"amplitude = {value!r} m: must be at most 0.05 m (50 mm); a mount's travel is a few mm")
-    for value in f:
+    for value in f.tolist():
         if not (math.isfinite(value) and value > 0):
             raise InputError(f"frequency = {value!r} Hz: must be a finite number > 0")
     if len(set(a.tolist())) != a.size:
@@ -240,9 +240,13 @@ def _assemble(
             for point in points:
                 if not point.ok:
                     r = point.response
-                    reason = r.message if r.status != 0 else (
-                        f"no periodic steady state after {r.periods} periods "
-                        f"(estimated change {r.estimate:.2g} > {settings.tolerance:g})"
+                    reason = (
+                        r.message
+                        if r.status != 0
+                        else (
+                            f"no periodic steady state after {r.periods} periods "
+                            f"(estimated change {r.estimate:.2g} > {settings.tolerance:g})"
+                        )
                     )
                     failures.append(
                         f"amplitude {amplitude:g} m, frequency {frequency:g} Hz, start {point.start}: {reason}"

@@ -82,8 +82,25 @@ STATE_UNITS = ("Pa", "Pa", "m^3/s", "m^3/s", "m")
 
 #: Parameter offsets inside a mount's slice of the packed parameter vector.
 (
-    K_R, C_R, C1, C2, I_I, R_I, R_IT, I_D, R_D, R_DT, A_P, A_D,
-    R0, X0, Q0, XD_MAX, X1, P0, BLOCKED,
+    K_R,
+    C_R,
+    C1,
+    C2,
+    I_I,
+    R_I,
+    R_IT,
+    I_D,
+    R_D,
+    R_DT,
+    A_P,
+    A_D,
+    R0,
+    X0,
+    Q0,
+    XD_MAX,
+    X1,
+    P0,
+    BLOCKED,
 ) = range(19)
 N_PARAMETERS = 19
 _FIELDS = (
@@ -230,10 +247,7 @@ def force(y: np.ndarray, s: int, p: np.ndarray, o: int, displacement: float, vel
     dp = p1 - p2
     area, _, _ = _switched_area(dp, y[s + XD], p, o)
     return (
-        rubber
-        + (p[o + A_P] - area) * dp
-        + p[o + A_P] * p2
-        + p[o + A_D] * (p[o + R_D] + p[o + R_DT] * abs(q_d)) * q_d
+        rubber + (p[o + A_P] - area) * dp + p[o + A_P] * p2 + p[o + A_D] * (p[o + R_D] + p[o + R_DT] * abs(q_d)) * q_d
     )
 
 

@@ -112,8 +112,7 @@ def _locate(name_or_path: str | Path, kind: Kind) -> tuple[Path, str]:
         reason = "is a directory" if path.is_dir() else "does not exist"
         raise ParameterError(f"{kind} file {text!r} {reason}")
     raise ParameterError(
-        f"{kind} {text!r} is neither a file nor a built-in {kind} set; "
-        f"built-in {kind} sets: {', '.join(names)}"
+        f"{kind} {text!r} is neither a file nor a built-in {kind} set; built-in {kind} sets: {', '.join(names)}"
     )
 
 
@@ -278,7 +277,7 @@ def _resolve_hydraulic(
         merged.update(base_table)
         for key, text in base_sources.items():
             if key.startswith("hydraulic."):
-                sources.setdefault(f"{path}.{key[len('hydraulic.'):]}", f"{text} (via {base_origin})")
+                sources.setdefault(f"{path}.{key[len('hydraulic.') :]}", f"{text} (via {base_origin})")
     if "geometry" in table:
         geometry = table.pop("geometry")
         clashes = [k for k in table if k in DERIVED_FROM_GEOMETRY]
@@ -303,7 +302,9 @@ def _resolve_hydraulic(
     return merged
 
 
-def _prepare(data: dict[str, Any], kind: Kind, collector: _Collector, sources: dict[str, str], derived: dict[str, str]) -> dict[str, Any]:
+def _prepare(
+    data: dict[str, Any], kind: Kind, collector: _Collector, sources: dict[str, str], derived: dict[str, str]
+) -> dict[str, Any]:
     data = dict(data)
     if kind == "mount":
         if "hydraulic" not in data:
@@ -431,9 +432,7 @@ def mount_of(parameters: ParameterSet, mount: str | None) -> tuple[str, Hydrauli
         name = next(iter(mounts))
         return name, mounts[name].hydraulic
     if mount not in mounts:
-        raise ParameterError(
-            f"mount {mount!r} is not in {parameters.origin}; its mounts: {', '.join(mounts)}"
-        )
+        raise ParameterError(f"mount {mount!r} is not in {parameters.origin}; its mounts: {', '.join(mounts)}")
     return mount, mounts[mount].hydraulic
 
 

@@ -37,26 +37,18 @@ class HydraulicMountParameters(_Strict):
         "m^5/N", "C2: volumetric compliance of the lower chamber (bellows), eq. (2)", gt=0
     )
     track_inertia: quantity("kg/m^4", "I_i: fluid inertance of the inertia track, eq. (3)", gt=0)
-    track_resistance: quantity(
-        "N*s/m^5", "R_i: laminar flow resistance of the inertia track, eq. (3)", ge=0
-    )
+    track_resistance: quantity("N*s/m^5", "R_i: laminar flow resistance of the inertia track, eq. (3)", ge=0)
     track_turbulent_resistance: quantity(
         "N*s^2/m^8", "R_i': turbulent (quadratic) resistance of the inertia track, eq. (3)", ge=0
     )
-    decoupler_inertia: quantity(
-        "kg/m^4", "I_d: inertance of the decoupler (disk and fluid column), eq. (4)", gt=0
-    )
-    decoupler_resistance: quantity(
-        "N*s/m^5", "R_d: laminar flow resistance of the decoupler, eqs (4), (7)", ge=0
-    )
+    decoupler_inertia: quantity("kg/m^4", "I_d: inertance of the decoupler (disk and fluid column), eq. (4)", gt=0)
+    decoupler_resistance: quantity("N*s/m^5", "R_d: laminar flow resistance of the decoupler, eqs (4), (7)", ge=0)
     decoupler_turbulent_resistance: quantity(
         "N*s^2/m^8", "R_d': turbulent resistance of the decoupler, eqs (4), (7)", ge=0
     )
     pumping_area: quantity("m^2", "A_p: effective pumping area of the main rubber, eqs (1), (7)", gt=0)
     decoupler_area: quantity("m^2", "A_d: area of the decoupler disk, eqs (6)-(8)", gt=0)
-    stop_resistance: quantity(
-        "N*s/m^5", "R0: scale of the flow-stop resistance R_add, eq. (5)", ge=0
-    )
+    stop_resistance: quantity("N*s/m^5", "R0: scale of the flow-stop resistance R_add, eq. (5)", ge=0)
     stop_position_scale: quantity("m", "X0: decoupler position scale in R_add, eq. (5)", gt=0)
     stop_flow_scale: quantity("m^3/s", "Q0: decoupler flow scale in R_add, eq. (5)", gt=0)
     decoupler_gap: quantity("m", "X_d,max: free travel of the decoupler to either stop, eq. (8)", gt=0)
@@ -133,7 +125,7 @@ def _vector(unit: str, length: int) -> Any:
         for i, item in enumerate(value):
             try:
                 out.append(to_si(item, unit, what=f"[{i}]"))
-            except Exception as exc:  # noqa: BLE001 - re-raised as a located ValueError
+            except Exception as exc:
                 raise ValueError(str(exc)) from None
         return tuple(out)
 
@@ -152,9 +144,7 @@ class EngineMountLayout(_Strict):
     x forward, y left, z up).
     """
 
-    position: _vector("m", 3) = Field(
-        description="mount point relative to the engine centre of mass, vehicle axes"
-    )
+    position: _vector("m", 3) = Field(description="mount point relative to the engine centre of mass, vehicle axes")
     axes: tuple[_vector("", 3), _vector("", 3), _vector("", 3)] = Field(
         description="local axes u, v, w of the mount as unit vectors in vehicle axes"
     )

@@ -49,12 +49,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def write_csv(path: str | Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> Path:
     """Write rows with exactly ``columns`` as a CSV file, atomically."""
     target = Path(path)
-    with atomic_path(target) as temporary:
-        with temporary.open("w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(columns), extrasaction="raise")
-            writer.writeheader()
-            for row in rows:
-                writer.writerow({k: _format(row[k]) for k in columns})
+    with atomic_path(target) as temporary, temporary.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(columns), extrasaction="raise")
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _format(row[k]) for k in columns})
     return target
 
 

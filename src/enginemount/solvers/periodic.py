@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from enginemount.solvers import rosenbrock as rb
 
@@ -35,11 +35,21 @@ NOT_CONVERGED = -10
 STATUS_TEXT = {**rb.STATUS_TEXT, NOT_CONVERGED: "no periodic steady state within the period limit"}
 
 
-@njit(cache=True, nogil=True)
+_F64 = types.float64
+_I64 = types.int64
+_A1 = types.float64[::1]
+_A2 = types.float64[:, ::1]
+STEADY_STATE_SIGNATURE = types.int64(
+    rb.RhsType, rb.JacType, rb.RhsType, _A1, _A1, _F64, _F64, _I64, _I64, _A1, _F64, _F64, _F64,
+    _I64, _I64, _I64, _A2, _A2, _A1, _A1, _A1,
+)  # fmt: skip
+
+
+@njit(STEADY_STATE_SIGNATURE, cache=True, nogil=True)
 def steady_state(
-    rhs,  # noqa: ANN001 - first-class compiled functions
-    jac,  # noqa: ANN001
-    output,  # noqa: ANN001
+    rhs,
+    jac,
+    output,
     p: np.ndarray,
     y0: np.ndarray,
     t0: float,

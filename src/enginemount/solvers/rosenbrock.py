@@ -149,7 +149,7 @@ def lu_solve(a: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _f_scaled(rhs, t, z, p, scale, ytmp, out):  # noqa: ANN001, ANN202 - compiled helper
+def _f_scaled(rhs, t, z, p, scale, ytmp, out):
     for i in range(z.shape[0]):
         ytmp[i] = z[i] * scale[i]
     rhs(t, ytmp, p, out)
@@ -159,8 +159,8 @@ def _f_scaled(rhs, t, z, p, scale, ytmp, out):  # noqa: ANN001, ANN202 - compile
 
 @njit(cache=True, nogil=True)
 def advance(
-    rhs,  # noqa: ANN001 - first-class compiled function
-    jac,  # noqa: ANN001
+    rhs,
+    jac,
     t: float,
     z: np.ndarray,
     t_end: float,
@@ -293,10 +293,26 @@ def advance(
     return SUCCESS
 
 
-@njit(cache=True, nogil=True)
+INTEGRATE_SIGNATURE = types.int64(
+    RhsType,
+    JacType,
+    types.float64[::1],
+    types.float64[::1],
+    types.float64[::1],
+    types.float64[::1],
+    types.float64,
+    types.float64,
+    types.float64,
+    types.int64,
+    types.float64[:, ::1],
+    types.float64[::1],
+)
+
+
+@njit(INTEGRATE_SIGNATURE, cache=True, nogil=True)
 def integrate(
-    rhs,  # noqa: ANN001
-    jac,  # noqa: ANN001
+    rhs,
+    jac,
     y0: np.ndarray,
     t_out: np.ndarray,
     p: np.ndarray,

@@ -1,0 +1,135 @@
+"""Hydraulic mount equations: Jacobian and force gradient against finite differences."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from enginemount.components import hydraulic_mount as hem
+
+# States of the size the default mount reaches at 1 mm and 20 Hz.
+state_strategy = st.tuples(
+    st.floats(-2e5, 2e5),  # P1 [Pa]
+    st.floats(-2e4, 2e4),  # P2 [Pa]
+    st.floats(-5e-4, 5e-4),  # Q_i [m^3/s]
+    st.floats(-5e-4, 5e-4),  # Q_d [m^3/s]
+    st.floats(-6e-4, 6e-4),  # X_d [m]
+)
+SCALE = np.array([1e5, 1e4, 1e-4, 1e-4, 1e-4])
+
+
+def _fd_jacobian(y: np.ndarray, p: np.ndarray, velocity: float) -> tuple[np.ndarray, np.ndarray]:
+    """Central differences and, per column, the bound on their roundoff error."""
+    n = hem.N_STATES
+    out = np.zeros((n, n))
+    roundoff = np.zeros(n)
+    for j in range(n):
+        step = 1e-5 * SCALE[j]
+        plus, minus = y.copy(), y.copy()
+        plus[j] += step
+        minus[j] -= step
+        fp, fm = np.zeros(n), np.zeros(n)
+        hem.derivatives(plus, 0, p, 0, velocity, fp)
+        hem.derivatives(minus, 0, p, 0, velocity, fm)
+        out[:, j] = (fp - fm) / (2 * step)
+        roundoff[j] = np.finfo(float).eps * (np.abs(fp) + np.abs(fm)).max() / (2 * step)
+    return out, roundoff
+
+
+@settings(max_examples=60, deadline=None)
+@given(state=state_strategy)
+def test_jacobian_matches_finite_differences(default_mount, state) -> None:
+    p = hem.pack(default_mount)
+    y = np.array(state)
+    jac = np.zeros((5, 5))
+    hem.jacobian(y, 0, p, 0, jac)
+    fd, roundoff = _fd_jacobian(y, p, 0.01)
+    # central differences with step 1e-5 of the scale: truncation ~(step/X0)^2 ~ 1e-8
+    # relative at most, plus the roundoff bound eps |f| / step (with a factor 100 of margin)
+    for j in range(5):
+        column = np.abs(fd[:, j]).max() + np.abs(jac[:, j]).max()
+        assert np.abs(jac[:, j] - fd[:, j]).max() <= 1e-5 * column + 100 * roundoff[j] + 1e-300
+
+
+@settings(max_examples=60, deadline=None)
+@given(state=state_strategy)
+def test_force_gradient_matches_finite_differences(default_mount, state) -> None:
+    p = hem.pack(default_mount)
+    y = np.array(state)
+    grad = np.zeros(5)
+    hem.force_gradient(y, 0, p, 0, grad)
+    for j in range(5):
+        step = 1e-5 * SCALE[j]
+        plus, minus = y.copy(), y.copy()
+        plus[j] += step
+        minus[j] -= step
+        fd = (hem.force(plus, 0, p, 0, 1e-3, 0.1) - hem.force(minus, 0, p, 0, 1e-3, 0.1)) / (2 * step)
+        assert grad[j] == pytest.approx(fd, rel=1e-5, abs=1e-9 * SCALE[0] / SCALE[j])
+
+
+def test_switched_area_limits(default_mount) -> None:
+    """A_d,fnc (eq. 8) is about A_d with the disk floating, tends to 0 with it closed."""
+    p = hem.pack(default_mount)
+    a_d = default_mount.decoupler_area
+    y = np.zeros(5)
+    floating = hem.force(y, 0, p, 0, 0.0, 0.0)
+    assert floating == 0.0
+    y[hem.P1] = 1e5  # large pressure difference, disk far beyond the upper stop
+    y[hem.XD] = 3 * default_mount.decoupler_gap
+    closed = hem.force(y, 0, p, 0, 0.0, 0.0)
+    # closed: (A_p - ~0) dP + A_p P2 with P2 = 0 -> about A_p P1
+    assert closed == pytest.approx(default_mount.pumping_area * 1e5, rel=0.01)
+    y[hem.XD] = 0.0
+    open_ = hem.force(y, 0, p, 0, 0.0, 0.0)
+    expected_area = a_d / math.pi * math.atan(default_mount.decoupler_gap / default_mount.area_switch_width) + a_d / 2
+    assert open_ == pytest.approx((default_mount.pumping_area - expected_area) * 1e5, rel=1e-9)
+
+
+def test_stop_resistance_is_clamped(default_mount) -> None:
+    p = hem.pack(default_mount)
+    y = np.array([0.0, 0.0, 0.0, 1.0, 1.0])  # absurd flow and position
+    dydt = np.zeros(5)
+    hem.derivatives(y, 0, p, 0, 0.0, dydt)
+    assert np.isfinite(dydt).all()
+
+
+def test_blocked_decoupler_has_no_decoupler_flow(default_mount) -> None:
+    blocked = default_mount.model_copy(update={"decoupler_mode": "blocked"})
+    p = hem.pack(blocked)
+    y = np.array([1e4, 1e3, 1e-5, 0.0, 0.0])
+    dydt = np.zeros(5)
+    hem.derivatives(y, 0, p, 0, 0.1, dydt)
+    assert dydt[hem.QD] == 0.0 and dydt[hem.XD] == 0.0
+    assert hem.force(y, 0, p, 0, 1e-3, 0.1) == pytest.approx(
+        blocked.rubber_stiffness * 1e-3 + blocked.rubber_damping * 0.1 + blocked.pumping_area * 1e4
+    )
+
+
+def test_geometry_formulas_reproduce_parameters_md() -> None:
+    """parameters.md: track 0.25 m x 9 mm, rho 1070, mu 3.5e-3, K 2.3 -> I_i, R_i, R_i'."""
+    lumped = hem.lumped_from_geometry(
+        fluid_density=1070.0, fluid_viscosity=3.5e-3, pumping_diameter=0.070,
+        upper_chamber_compliance=3.7e-11, lower_chamber_compliance=2e-9, track_length=0.25,
+        track_diameter=0.009, track_loss_coefficient=2.3, decoupler_diameter=0.040,
+        decoupler_gap=5e-4, decoupler_disk_mass=0.004, decoupler_hole_count=60,
+        decoupler_hole_diameter=0.003, decoupler_plate_thickness=0.002, decoupler_loss_coefficient=1.5,
+    )  # fmt: skip
+    # parameters.md quotes two significant figures: tolerance 1.5% of the quoted value
+    assert lumped["pumping_area"] == pytest.approx(3.85e-3, rel=0.015)
+    assert lumped["decoupler_area"] == pytest.approx(1.26e-3, rel=0.015)
+    assert lumped["track_inertia"] == pytest.approx(4.2e6, rel=0.015)
+    assert lumped["track_resistance"] == pytest.approx(5.4e6, rel=0.015)
+    assert lumped["track_turbulent_resistance"] == pytest.approx(3.0e11, rel=0.015)
+    # the decoupler by G4: m/A_d^2 + rho 2t / A_h
+    hole_area = 60 * math.pi * 0.003**2 / 4
+    assert lumped["decoupler_inertia"] == pytest.approx(
+        0.004 / lumped["decoupler_area"] ** 2 + 1070 * 0.004 / hole_area
+    )
+
+
+def test_state_scales_positive(default_mount) -> None:
+    assert (hem.state_scales(default_mount, 1e-4, 1e-2) > 0).all()
