@@ -38,7 +38,13 @@ from enginemount.components import rubber_mount
 from enginemount.errors import InputError
 from enginemount.model import rig
 from enginemount.params.schema import HydraulicMountParameters
-from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings, run_steady_state
+from enginemount.solvers.periodic import (
+    MAX_MULTIPLE,
+    NOT_CONVERGED,
+    PeriodicResponse,
+    SteadyStateSettings,
+    run_steady_state,
+)
 
 #: Two periodic responses whose K* differ by less than this (relative) are the same branch.
 DISTINCT = 1e-2
@@ -231,6 +237,7 @@ def _assemble(
     shape = (a.size, f.size, n_branch)
     k = np.full(shape, complex(np.nan, np.nan))
     periods = np.zeros(shape, dtype=np.int64)
+    multiple = np.zeros(shape, dtype=np.int64)
     converged = np.zeros(shape, dtype=bool)
     found = np.full(shape, "", dtype=object)
     failures: list[str] = []
@@ -241,12 +248,10 @@ def _assemble(
                 if not point.ok:
                     r = point.response
                     reason = (
-                        r.message
-                        if r.status != 0
-                        else (
-                            f"no periodic steady state after {r.periods} periods "
-                            f"(estimated change {r.estimate:.2g} > {settings.tolerance:g})"
-                        )
+                        f"no periodic steady state (of up to {MAX_MULTIPLE} forcing periods) after "
+                        f"{r.periods} periods; last change between periods {r.change:.2g}"
+                        if r.status in (0, NOT_CONVERGED)
+                        else r.message
                     )
                     failures.append(
                         f"amplitude {amplitude:g} m, frequency {frequency:g} Hz, start {point.start}: {reason}"
@@ -254,6 +259,7 @@ def _assemble(
             for b, (stiffness, starts, point) in enumerate(grouped[(amplitude, frequency)]):
                 k[i, j, b] = stiffness
                 periods[i, j, b] = point.response.periods
+                multiple[i, j, b] = point.response.period_multiple
                 converged[i, j, b] = point.response.converged
                 found[i, j, b] = "+".join(s for s in STARTS if s in starts)
     rubber = rubber_mount.dynamic_stiffness(mount.rubber_stiffness, mount.rubber_damping, f)
@@ -271,6 +277,9 @@ def _assemble(
         "found_from": (dims, found.astype(str), {"long_name": "starts that reached this response"}),
         "periods": (dims, periods, {"units": "1", "long_name": "periods integrated"}),
         "converged": (dims, converged, {"long_name": "steady-state criterion met"}),
+        "period_multiple": (
+            dims, multiple, {"units": "1", "long_name": "response period in forcing periods (>1: subharmonic)"},
+        ),
         "rubber_stiffness": (
             ("frequency",), np.abs(rubber), {"units": "N/m", "long_name": "rubber mount |K*|"},
         ),

@@ -15,6 +15,15 @@ estimate ``d_k / (1 - rho)`` (which also covers ``d_k`` itself) is below ``toler
 (rho near 1) therefore runs longer than a fast one, as it must. A period whose change is
 below ``tolerance * 1e-3`` counts as converged whatever rho (roundoff-level changes).
 
+A nonlinear response need not repeat every forcing period: the decoupler slamming against its
+stops can settle on a period-doubled (subharmonic) orbit. The same test is therefore made on
+the change over m = 2, 3, 4 periods (state at the end of period k against that at the end of
+period k - m, with the contraction measured over m periods); the smallest m that converges is
+reported as the response's ``period_multiple`` (reduced to a divisor q of m where the change
+over q periods is itself below 100 x tolerance), and the Fourier analysis then runs over those
+m periods, where the forcing frequency is bin m and the subharmonics f/m, 2f/m, ... lie
+between.
+
 Everything runs in compiled code; the Python wrapper only allocates and reads the results.
 """
 
@@ -29,11 +38,12 @@ from numba import njit, types
 from enginemount.solvers import rosenbrock as rb
 
 # Layout of ``info`` (float64, length N_INFO).
-INFO_PERIODS, INFO_CHANGE, INFO_ESTIMATE, INFO_RHO, INFO_CONVERGED = range(5)
-N_INFO = 5
+INFO_PERIODS, INFO_CHANGE, INFO_ESTIMATE, INFO_RHO, INFO_CONVERGED, INFO_MULTIPLE, INFO_WINDOW = range(7)
+N_INFO = 7
+#: Longest period (in forcing periods) of a subharmonic response that is recognised.
+MAX_MULTIPLE = 4
 NOT_CONVERGED = -10
 STATUS_TEXT = {**rb.STATUS_TEXT, NOT_CONVERGED: "no periodic steady state within the period limit"}
-
 
 _F64 = types.float64
 _I64 = types.int64
@@ -71,17 +81,22 @@ def steady_state(
 ) -> int:
     """Integrate period by period until periodic; see the module docstring.
 
-    On return ``samples[j, o]`` holds output ``o`` at ``t_last + j * period / n_samples`` of
-    the last period integrated, ``states[j, :]`` the state there, and ``y_final`` the state
-    at the end of that period (``t0 + info[INFO_PERIODS] * period``).
+    ``samples`` and ``states`` have ``MAX_MULTIPLE * n_samples`` rows. On return with a
+    window of ``m = info[INFO_WINDOW]`` forcing periods (a whole number of response periods
+    ``info[INFO_MULTIPLE]``), their first ``m * n_samples`` rows hold outputs and states at
+    ``t_last + j * period / n_samples`` over the last ``m`` periods
+    (``t_last = t0 + (info[INFO_PERIODS] - m) * period``), and ``y_final`` the state at the end.
     """
     n = y0.shape[0]
     z = np.empty(n)
     for i in range(n):
         z[i] = y0[i] / scale[i]
-    z_start = z.copy()
     ytmp = np.empty(n)
     out = np.empty(n_outputs)
+    ring_out = np.empty((MAX_MULTIPLE, n_samples, n_outputs))
+    ring_state = np.empty((MAX_MULTIPLE, n_samples, n))
+    ends = np.empty((MAX_MULTIPLE + 1, n))  # scaled states at the last period ends, newest last
+    changes = np.full((MAX_MULTIPLE + 1, MAX_MULTIPLE + 1), math.inf)  # [m, age]: change d_m
     re_prev = np.zeros(n_outputs)
     im_prev = np.zeros(n_outputs)
     re = np.zeros(n_outputs)
@@ -92,13 +107,15 @@ def steady_state(
     h_max = dt
     if stats[rb.STAT_H] <= 0.0:
         stats[rb.STAT_H] = dt / 16.0
-    d_prev = math.inf
-    rho_prev = 1.0
+    for i in range(n):
+        ends[MAX_MULTIPLE, i] = z[i]
     info[INFO_CONVERGED] = 0.0
+    info[INFO_MULTIPLE] = 1.0
+    info[INFO_WINDOW] = 1.0
     for k in range(max_periods):
         t_start = t0 + k * period
+        slot = k % MAX_MULTIPLE
         for i in range(n):
-            z_start[i] = z[i]
             swing_lo[i] = z[i]
             swing_hi[i] = z[i]
         for o in range(n_outputs):
@@ -108,13 +125,13 @@ def steady_state(
             t = t_start + j * dt
             for i in range(n):
                 ytmp[i] = z[i] * scale[i]
-                states[j, i] = ytmp[i]
+                ring_state[slot, j, i] = ytmp[i]
             output(t, ytmp, p, out)
             angle = 2.0 * math.pi * j / n_samples
             c = math.cos(angle)
             s = math.sin(angle)
             for o in range(n_outputs):
-                samples[j, o] = out[o]
+                ring_out[slot, j, o] = out[o]
                 re[o] += out[o] * c
                 im[o] -= out[o] * s
             t_next = t_start + (j + 1) * dt
@@ -125,41 +142,93 @@ def steady_state(
             for i in range(n):
                 swing_lo[i] = min(swing_lo[i], z[i])
                 swing_hi[i] = max(swing_hi[i], z[i])
-        # change of the first harmonics of the outputs
-        d = 0.0
-        if k > 0:
-            for o in range(n_outputs):
-                mag = math.hypot(re[o], im[o])
-                diff = math.hypot(re[o] - re_prev[o], im[o] - im_prev[o])
-                if mag > 0.0:
-                    d = max(d, diff / mag)
-                elif diff > 0.0:
-                    d = math.inf
-        # change of the Poincare map
+        # shift the period-end history and the change histories by one period
+        for r in range(MAX_MULTIPLE):
+            for i in range(n):
+                ends[r, i] = ends[r + 1, i]
+        for i in range(n):
+            ends[MAX_MULTIPLE, i] = z[i]
+        for m in range(1, MAX_MULTIPLE + 1):
+            for age in range(MAX_MULTIPLE, 0, -1):
+                changes[m, age] = changes[m, age - 1]
         biggest = 0.0
         for i in range(n):
             biggest = max(biggest, swing_hi[i] - swing_lo[i])
         floor = max(1e-3 * biggest, 1e-300)
-        for i in range(n):
-            swing = max(swing_hi[i] - swing_lo[i], floor)
-            d = max(d, abs(z[i] - z_start[i]) / swing)
+        # change over m periods of the Poincare map (and, for m = 1, of the first harmonics)
+        for m in range(1, MAX_MULTIPLE + 1):
+            if k + 1 < m:
+                changes[m, 0] = math.inf
+                continue
+            d = 0.0
+            for i in range(n):
+                swing = max(swing_hi[i] - swing_lo[i], floor)
+                d = max(d, abs(z[i] - ends[MAX_MULTIPLE - m, i]) / swing)
+            if m == 1:
+                if k > 0:
+                    for o in range(n_outputs):
+                        mag = math.hypot(re[o], im[o])
+                        diff = math.hypot(re[o] - re_prev[o], im[o] - im_prev[o])
+                        if mag > 0.0:
+                            d = max(d, diff / mag)
+                        elif diff > 0.0:
+                            d = math.inf
+                else:
+                    d = math.inf
+            changes[m, 0] = d
         for o in range(n_outputs):
             re_prev[o] = re[o]
             im_prev[o] = im[o]
-        rho_now = d / d_prev if d_prev > 0.0 and math.isfinite(d_prev) else 1.0
-        rho = min(max(rho_now, rho_prev), 0.999)
-        rho_prev = rho_now
-        d_prev = d
-        estimate = d / (1.0 - rho)
         info[INFO_PERIODS] = k + 1
-        info[INFO_CHANGE] = d
-        info[INFO_ESTIMATE] = estimate
-        info[INFO_RHO] = rho
-        if k + 1 >= min_periods and k >= 2 and (estimate < tolerance or d < 1e-3 * tolerance):
-            info[INFO_CONVERGED] = 1.0
-            for i in range(n):
-                y_final[i] = z[i] * scale[i]
-            return rb.SUCCESS
+        for m in range(1, MAX_MULTIPLE + 1):
+            d = changes[m, 0]
+            if not math.isfinite(d):
+                continue
+            # contraction over m periods, the larger of the last two observed
+            rho = 0.0
+            for age in range(2):
+                before = changes[m, age + m] if age + m <= MAX_MULTIPLE else math.inf
+                now = changes[m, age]
+                ratio = now / before if before > 0.0 and math.isfinite(before) else 1.0
+                rho = max(rho, ratio)
+            rho = min(rho, 0.999)
+            estimate = d / (1.0 - rho)
+            if m == 1:
+                info[INFO_CHANGE] = d
+                info[INFO_ESTIMATE] = estimate
+                info[INFO_RHO] = rho
+            enough = k + 1 >= max(min_periods, 2 * m + 1) and k >= 2
+            if enough and (estimate < tolerance or d < 1e-3 * tolerance):
+                # a response of period q dividing m also repeats every m periods: report the
+                # shortest period whose own change is negligible (below 100 x tolerance); the
+                # Fourier window stays the m periods that converged
+                multiple = m
+                for q in range(1, m):
+                    if m % q == 0 and changes[q, 0] < 100.0 * tolerance:
+                        multiple = q
+                        break
+                info[INFO_CONVERGED] = 1.0
+                info[INFO_MULTIPLE] = multiple
+                info[INFO_WINDOW] = m
+                info[INFO_CHANGE] = d
+                info[INFO_ESTIMATE] = estimate
+                info[INFO_RHO] = rho
+                for q in range(m):
+                    src = (k - m + 1 + q) % MAX_MULTIPLE
+                    for j in range(n_samples):
+                        for o in range(n_outputs):
+                            samples[q * n_samples + j, o] = ring_out[src, j, o]
+                        for i in range(n):
+                            states[q * n_samples + j, i] = ring_state[src, j, i]
+                for i in range(n):
+                    y_final[i] = z[i] * scale[i]
+                return rb.SUCCESS
+    slot = (max_periods - 1) % MAX_MULTIPLE
+    for j in range(n_samples):
+        for o in range(n_outputs):
+            samples[j, o] = ring_out[slot, j, o]
+        for i in range(n):
+            states[j, i] = ring_state[slot, j, i]
     for i in range(n):
         y_final[i] = z[i] * scale[i]
     return NOT_CONVERGED
@@ -208,6 +277,11 @@ class PeriodicResponse:
         State at the end of the last period (a start for a neighbouring point).
     periods
         Number of periods integrated.
+    period_multiple
+        Length of the periodic response in forcing periods: 1 for a response at the forcing
+        period, q > 1 for a subharmonic response (period q / f).
+    window_periods
+        Forcing periods in the analysed window (a multiple of ``period_multiple``).
     converged
         Whether the steady-state criterion was met.
     change, estimate
@@ -223,6 +297,8 @@ class PeriodicResponse:
     states: np.ndarray
     final_state: np.ndarray
     periods: int
+    period_multiple: int
+    window_periods: int
     converged: bool
     change: float
     estimate: float
@@ -236,15 +312,23 @@ class PeriodicResponse:
         """Human-readable status."""
         return STATUS_TEXT.get(self.status, f"status {self.status}")
 
-    def harmonics(self, count: int) -> np.ndarray:
-        """Complex amplitudes of harmonics 1..count of every output, shape (outputs, count).
+    def spectrum(self) -> np.ndarray:
+        """One-sided complex spectrum of every output over the last whole response period.
 
-        Over whole periods the DFT gives them exactly (up to aliasing of harmonics at or
-        above samples - count): x(t) = sum_k Re(c_k exp(i k w t)).
+        Row ``r`` is the component at frequency ``r f / window_periods``, so that
+        x(t) = c_0/2 + sum_r Re(c_r exp(i r w t / m)); the samples start at a whole forcing
+        period, so phases are relative to the forcing. Shape (frequencies, outputs).
         """
-        spectrum = np.fft.rfft(self.outputs, axis=0) * (2.0 / self.outputs.shape[0])
-        # the samples start at a whole period, so phase is relative to the forcing
-        return spectrum[1 : count + 1].T.copy()
+        return np.fft.rfft(self.outputs, axis=0) * (2.0 / self.outputs.shape[0])
+
+    def harmonics(self, count: int) -> np.ndarray:
+        """Complex amplitudes of harmonics 1..count of the forcing frequency, (outputs, count).
+
+        Over whole periods the DFT gives them exactly, up to aliasing of components at or
+        above the sampling rate less ``count`` harmonics.
+        """
+        m = self.window_periods
+        return self.spectrum()[m : m * count + 1 : m].T.copy()
 
 
 def run_steady_state(
@@ -262,8 +346,8 @@ def run_steady_state(
     """Run :func:`steady_state` from ``t = 0`` and package its result."""
     n = initial_state.shape[0]
     m = settings.samples_per_period
-    samples = np.empty((m, n_outputs))
-    states = np.empty((m, n))
+    samples = np.empty((MAX_MULTIPLE * m, n_outputs))
+    states = np.empty((MAX_MULTIPLE * m, n))
     y_final = np.empty(n)
     info = np.zeros(N_INFO)
     stats = np.zeros(rb.N_STATS)
@@ -275,13 +359,17 @@ def run_steady_state(
         settings.max_periods, settings.max_steps_per_sample, samples, states, y_final, info, stats,
     )  # fmt: skip
     periods = int(info[INFO_PERIODS])
-    t_last = max(periods - 1, 0) * period
+    window = int(info[INFO_WINDOW])
+    rows = window * m
+    t_last = max(periods - window, 0) * period
     return PeriodicResponse(
-        time=t_last + np.arange(m) * (period / m),
-        outputs=samples,
-        states=states,
+        time=t_last + np.arange(rows) * (period / m),
+        outputs=samples[:rows].copy(),
+        states=states[:rows].copy(),
         final_state=y_final,
         periods=periods,
+        period_multiple=int(info[INFO_MULTIPLE]),
+        window_periods=window,
         converged=bool(info[INFO_CONVERGED]),
         change=float(info[INFO_CHANGE]),
         estimate=float(info[INFO_ESTIMATE]),
