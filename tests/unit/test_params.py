@@ -190,3 +190,17 @@ def test_mount_of_vehicle() -> None:
     assert name == "rear" and mount.rubber_stiffness == pytest.approx(140e3)
     with pytest.raises(ParameterError, match="its mounts: right, rear, left"):
         loading.mount_of(vehicle, "front")
+
+
+@pytest.mark.parametrize(("kind", "folder"), [("vehicle", "vehicles"), ("mount", "mounts")])
+def test_builtin_files_validate_against_the_schema(kind: loading.Kind, folder: str) -> None:
+    """What an editor checks with `enginemount schema` accepts the files the loader accepts."""
+    import jsonschema
+
+    schema = loading.json_schema(kind)
+    for path in (resources.files("enginemount.params") / "data" / folder).iterdir():
+        if path.name.endswith(".toml"):
+            jsonschema.validate(tomllib.loads(path.read_text()), schema)
+    with pytest.raises(jsonschema.ValidationError):
+        bad = {"name": "x", "hydraulic": {"track_inertial": 1.0}} if kind == "mount" else {"name": 3}
+        jsonschema.validate(bad, schema)

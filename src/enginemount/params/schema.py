@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
 
 from enginemount.params.fields import quantity
 from enginemount.units import to_si
@@ -132,6 +132,15 @@ def _vector(unit: str, length: int) -> Any:
     return Annotated[
         tuple[float, ...],
         BeforeValidator(convert),
+        WithJsonSchema(
+            {
+                "type": "array",
+                "items": {"anyOf": [{"type": "number"}, {"type": "string"}]},
+                "minItems": length,
+                "maxItems": length,
+                "unit": unit,
+            }
+        ),
         Field(json_schema_extra={"unit": unit}),
     ]
 

@@ -13,7 +13,8 @@ def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) ->
     """Plot |K*| and loss angle against frequency, one curve per amplitude and branch.
 
     The rubber mount is drawn dashed for comparison; where several periodic responses
-    coexist (``branches`` runs) the band is shaded. Returns the matplotlib Figure.
+    coexist (``branches`` runs) the band is shaded, and responses that repeat only every
+    several forcing periods (subharmonic) are crossed. Returns the matplotlib Figure.
     """
     import matplotlib
 
@@ -37,12 +38,23 @@ def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) ->
             style = "-o" if b == 0 else ":s"
             ax_k.plot(f[order], k, style, color=color, ms=3, label=label)
             ax_a.plot(f[order], phi, style, color=color, ms=3)
+        grid = f[order]
         for lo, hi in coexistence_bands(result, i):
-            width = max(hi - lo, 1e-9)
+            # shade half-way to the neighbouring frequencies, so a single point shows too
+            below = grid[grid < lo]
+            above = grid[grid > hi]
+            left = 0.5 * (lo + below[-1]) if below.size else lo
+            right = 0.5 * (hi + above[0]) if above.size else hi
             for ax in (ax_k, ax_a):
-                ax.axvspan(lo - 0.02 * width, hi + 0.02 * width, color=color, alpha=0.12, lw=0)
+                ax.axvspan(left, right, color=color, alpha=0.12, lw=0)
         if coexistence_bands(result, i):
             ax_k.plot([], [], color=color, alpha=0.3, lw=8, label=f"responses coexist, {amplitude * 1e3:g} mm")
+    if "period_multiple" in result:
+        sub = result["period_multiple"].values > 1
+        if sub.any():
+            freq = np.broadcast_to(f[None, :, None], sub.shape)
+            ax_k.plot(freq[sub], result["stiffness"].values[sub], "kx", ms=7, label="subharmonic response")
+            ax_a.plot(freq[sub], result["loss_angle"].values[sub], "kx", ms=7)
     ax_k.plot(f[order], result["rubber_stiffness"].values[order], "k--", label="rubber mount")
     ax_a.plot(f[order], result["rubber_loss_angle"].values[order], "k--")
     ax_k.set_ylabel("dynamic stiffness |K*| [N/m]")
