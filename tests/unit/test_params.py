@@ -38,11 +38,14 @@ def test_builtins_load_with_sources() -> None:
     value, unit, source = rows["mounts.right.hydraulic.track_inertia"]
     assert value == pytest.approx(4.2e6) and unit == "kg/m^4" and "parameters.md" in source
     # the rubber part along w is the mount's own main-axis rate
-    assert rows["mounts.right.hydraulic.rubber_stiffness"][0] == pytest.approx(512.95e3)
+    assert rows["mounts.right.hydraulic.rubber_stiffness"][0] == pytest.approx(rows["mounts.right.rates"][0][2])
     assert "rates[2]" in rows["mounts.right.hydraulic.rubber_stiffness"][2]
     assert rows["mounts.rear.position"][0] == pytest.approx([-0.424, 0.092, -0.175])
+    assert "fitted by `enginemount calibrate" in rows["mounts.right.rates"][2]
+    source_rows = {path: value for path, value, _, _ in loading.load_vehicle("paper-source").rows()}
+    assert source_rows["mounts.right.hydraulic.rubber_stiffness"] == pytest.approx(512.95e3)
     for path, _, unit, source in vehicle.rows():
-        if path.startswith("mounts.") and unit:
+        if unit:
             assert source, f"{path} has no source"
 
 
@@ -187,7 +190,7 @@ def test_json_schema_has_units() -> None:
 def test_mount_of_vehicle() -> None:
     vehicle = loading.load_vehicle()
     name, mount = loading.mount_of(vehicle, "rear")
-    assert name == "rear" and mount.rubber_stiffness == pytest.approx(140e3)
+    assert name == "rear" and mount.rubber_stiffness == pytest.approx(vehicle.model.mounts["rear"].rates[2])
     with pytest.raises(ParameterError, match="its mounts: right, rear, left"):
         loading.mount_of(vehicle, "front")
 

@@ -99,7 +99,7 @@ def builtin_names(kind: Kind) -> list[str]:
     return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def _locate(name_or_path: str | Path, kind: Kind) -> tuple[Path, str]:
+def locate(name_or_path: str | Path, kind: Kind) -> tuple[Path, str]:
     text = str(name_or_path)
     path = Path(text).expanduser()
     if path.is_file():
@@ -260,7 +260,7 @@ def _resolve_hydraulic(
             collector.add(f"{path}.base = {_show(base)}: must be a mount name or a mount file path")
             return None
         try:
-            base_path, base_origin = _locate(base, "mount")
+            base_path, base_origin = locate(base, "mount")
         except ParameterError as exc:
             collector.add(f"{path}.base = {_show(base)}: {exc.problems[0]}")
             return None
@@ -355,6 +355,9 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
         collector.validation(exc, model_cls, "", data)
     collector.raise_if_any()
     assert model is not None
+    for path, _, _ in iter_leaves(model):
+        if path.startswith("calibration.") and path not in sources:
+            derived[path] = "record of the fit, written by enginemount calibrate"
     return ParameterSet(model=model, origin=origin, sources=sources, derived=derived)
 
 
@@ -376,7 +379,7 @@ def load(name_or_path: str | Path | None, kind: Kind) -> ParameterSet:
     """
     if name_or_path is None:
         name_or_path = DEFAULT_VEHICLE if kind == "vehicle" else DEFAULT_MOUNT
-    path, origin = _locate(name_or_path, kind)
+    path, origin = locate(name_or_path, kind)
     return _validate(_read_toml(path, origin), kind, origin)
 
 
@@ -449,7 +452,7 @@ def json_schema(kind: Kind) -> dict[str, Any]:
     geometry = HydraulicGeometry.model_json_schema(mode="validation")
     definitions.update(geometry.pop("$defs", {}))
     definitions["HydraulicGeometry"] = geometry
-    for definition in definitions.values():
+    for definition in [schema, *definitions.values()]:
         for name, prop in list(definition.get("properties", {}).items()):
             definition["properties"][name] = _with_source_table(prop)
     hydraulic = definitions["HydraulicMountParameters"]

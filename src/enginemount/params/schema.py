@@ -12,6 +12,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
 
+from enginemount.params.crank_train import CrankTrainParameters
 from enginemount.params.fields import quantity
 from enginemount.units import to_si
 
@@ -117,6 +118,25 @@ DERIVED_FROM_GEOMETRY = (
 
 
 # ---------------------------------------------------------------- vectors with units
+def _vector_any(unit: str) -> Any:
+    """A list of any length of quantities in ``unit``."""
+
+    def convert(value: Any) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or not value:
+            raise ValueError(f"expected a non-empty list of values in {unit}")
+        try:
+            return tuple(to_si(item, unit, what=f"[{i}]") for i, item in enumerate(value))
+        except Exception as exc:
+            raise ValueError(str(exc)) from None
+
+    return Annotated[
+        tuple[float, ...],
+        BeforeValidator(convert),
+        WithJsonSchema({"type": "array", "items": {"anyOf": [{"type": "number"}, {"type": "string"}]}, "unit": unit}),
+        Field(json_schema_extra={"unit": unit}),
+    ]
+
+
 def _vector(unit: str, length: int) -> Any:
     def convert(value: Any) -> tuple[float, ...]:
         if not isinstance(value, (list, tuple)) or len(value) != length:
@@ -186,18 +206,121 @@ class EngineMountLayout(_Strict):
         return self
 
 
+class BodyParameters(_Strict):
+    """The sprung mass: bounce, roll and pitch about its centre of mass (paper eq. (11))."""
+
+    sprung_mass: quantity("kg", "M_s: sprung (body) mass", gt=0)
+    roll_inertia: quantity("kg*m^2", "I_sx: roll moment of inertia about the body's x axis", gt=0)
+    pitch_inertia: quantity("kg*m^2", "I_sy: pitch moment of inertia about the body's y axis", gt=0)
+
+
+class CornerParameters(_Strict):
+    """One corner: its unsprung mass on the suspension and tire (paper eq. (12))."""
+
+    position: _vector("m", 2) = Field(description="x, y of the wheel centre relative to the body centre of mass")
+    unsprung_mass: quantity("kg", "M_u: unsprung mass of the corner", gt=0)
+    suspension_stiffness: quantity("N/m", "k_s: suspension spring rate at the wheel", gt=0)
+    suspension_damping: quantity("N*s/m", "c_s: suspension damping at the wheel", ge=0)
+    tire_stiffness: quantity("N/m", "k_t: tire vertical stiffness", gt=0)
+    tire_damping: quantity("N*s/m", "c_t: tire vertical damping", ge=0)
+
+
+class Corners(_Strict):
+    """The four corners: front left, front right, rear left, rear right."""
+
+    fl: CornerParameters
+    fr: CornerParameters
+    rl: CornerParameters
+    rr: CornerParameters
+
+    @model_validator(mode="after")
+    def _layout(self) -> Corners:
+        fl, fr, rl, rr = (self.fl.position, self.fr.position, self.rl.position, self.rr.position)
+        if not (fl[0] > rl[0] and fr[0] > rr[0]):
+            raise ValueError("front corners (fl, fr) must have larger x than rear corners (rl, rr)")
+        if not (fl[1] > fr[1] and rl[1] > rr[1]):
+            raise ValueError("left corners (fl, rl) must have larger y than right corners (fr, rr) (ISO 8855: y left)")
+        return self
+
+
+class EngineParameters(_Strict):
+    """The engine (powertrain) as a rigid body with 6 DOF (paper eqs (9)-(10))."""
+
+    mass: quantity("kg", "M_e: engine (powertrain) mass", gt=0)
+    inertia: tuple[_vector("kg*m^2", 3), _vector("kg*m^2", 3), _vector("kg*m^2", 3)] = Field(
+        description="inertia tensor about the engine centre of mass in vehicle axes (products of inertia allowed)"
+    )
+    position: _vector("m", 3) = Field(description="engine centre of mass relative to the body centre of mass")
+    crank_train: CrankTrainParameters = Field(description="slider-crank mechanism and balancing masses")
+
+    @model_validator(mode="after")
+    def _inertia(self) -> EngineParameters:
+        tensor = [list(row) for row in self.inertia]
+        for i in range(3):
+            for j in range(i + 1, 3):
+                if abs(tensor[i][j] - tensor[j][i]) > 1e-9 * max(abs(tensor[i][i]), 1.0):
+                    raise ValueError(
+                        f"inertia is not symmetric: inertia[{i}][{j}] = {tensor[i][j]:g} but "
+                        f"inertia[{j}][{i}] = {tensor[j][i]:g}"
+                    )
+        import numpy as np
+
+        eigenvalues = np.linalg.eigvalsh(np.array(tensor))
+        if not eigenvalues.min() > 1e-9 * max(eigenvalues.max(), 1e-300):
+            raise ValueError(
+                f"inertia must be positive definite (a physical rigid body); its principal moments are "
+                f"{', '.join(f'{e:.4g}' for e in eigenvalues)} kg*m^2"
+            )
+        a, b, c = sorted(eigenvalues)
+        if c > a + b + 1e-9 * c:
+            raise ValueError(
+                f"inertia violates the triangle inequality of principal moments ({a:.4g} + {b:.4g} < {c:.4g}); "
+                "no rigid body has it"
+            )
+        return self
+
+
+class CalibrationRecord(_Strict):
+    """How a parameter set's mount rates were fitted (written by ``enginemount calibrate``)."""
+
+    command: str = Field(description="the command that produced the set")
+    base: str = Field(description="the set the fit started from")
+    target_frequencies: _vector_any("rad/s") = Field(description="target undamped engine-mode frequencies")
+    fitted_frequencies: _vector_any("rad/s") = Field(description="frequencies the fitted set gives")
+    residual: quantity("", "largest relative error of the fitted frequencies", ge=0)
+    regularisation: quantity("", "weight pulling the log-rates toward the base rates", ge=0)
+    package_version: str = Field(description="enginemount version that ran the fit")
+
+
 class VehicleParameters(_Strict):
-    """A vehicle parameter set. This release defines its engine mounts; the body, wheels,
-    engine inertia and crank train are added with the full-vehicle model."""
+    """A full-vehicle parameter set: body, four corners, engine and its mounts."""
 
     name: str = Field(description="name of the set")
     description: str = Field(description="what the set is and where it comes from")
+    gravity: quantity("m/s^2", "g: gravitational acceleration", gt=0)
+    static_deflection_limit: quantity(
+        "m", "largest static mount deflection along any mount axis before a warning", gt=0
+    )
+    body: BodyParameters
+    corners: Corners
+    engine: EngineParameters
     mounts: dict[str, EngineMountLayout] = Field(description="engine mounts by name")
+    calibration: CalibrationRecord | None = Field(None, description="present when the mount rates were fitted")
 
     @model_validator(mode="after")
-    def _some_mounts(self) -> VehicleParameters:
+    def _mounts(self) -> VehicleParameters:
         if not self.mounts:
             raise ValueError("mounts: a vehicle needs at least one engine mount")
+        names = list(self.mounts)
+        for i, first in enumerate(names):
+            for second in names[i + 1 :]:
+                a = self.mounts[first].position
+                b = self.mounts[second].position
+                if math.dist(a, b) < 1e-6:
+                    raise ValueError(
+                        f"mounts.{first} and mounts.{second} are at the same point {list(a)} m; "
+                        "two mounts must not coincide"
+                    )
         return self
 
 

@@ -1,0 +1,584 @@
+r"""Assembly of the 13-DOF full-vehicle model: engine on its mounts, body, four corners.
+
+The assembly knows where the components connect; the equations of each component live in its
+own module (:mod:`~enginemount.components.hydraulic_mount`, :mod:`~enginemount.components.crank_train`,
+:mod:`~enginemount.components.road`). All vectors are in ISO 8855 vehicle axes (x forward,
+y left, z up) about the static equilibrium.
+
+Degrees of freedom (:data:`DOF_NAMES`)
+--------------------------------------
+``engine_x, engine_y, engine_z`` translations of the engine centre of mass [m];
+``engine_rx, engine_ry, engine_rz`` small rotations of the engine about x, y, z [rad];
+``body_z`` bounce of the body centre of mass [m]; ``body_rx`` roll, ``body_ry`` pitch [rad];
+``wheel_fl, wheel_fr, wheel_rl, wheel_rr`` vertical motion of the unsprung masses [m].
+The body's in-plane motions (x, y, yaw) are not modelled: mount force components in those
+directions are reacted by the rigid ground path (model-notes section 1).
+
+Rigid-body equations (paper eqs (9)-(12), corrected by model-notes section 5)
+-----------------------------------------------------------------------------
+Small rotations, linearised: the gyroscopic terms (I_y - I_z) w_y w_z of Euler's equations
+are products of angular *velocities* (the paper misprints accelerations) and of second order in
+small motion, so they are dropped. The engine's full inertia tensor (products of inertia
+included) is kept. With q the 13 DOF:
+
+    M q'' + C q' + K q = sum_m a_m F_T,m + G_e [F_s; M_s] + G_r (k_t z_r + c_t z_r')
+
+- Mount m joins engine point r_m (relative to the engine centre of mass) to the same point of
+  the body, p_m = r_E + r_m relative to the body centre of mass. The engine side moves by
+  u_E = x_e + theta_e x r_m, the body side by u_B = (0, 0, z_b) + (theta_bx, theta_by, 0) x p_m,
+  so the mount's deflection in its local axes (rows u, v, w of A_m) is d = A_m (u_E - u_B) =
+  A_m B_m q. Along u and v (and along w for a rubber mount) it acts as a spring-damper:
+  the force on the body, in mount axes, is f = k d + c d'. Along w a hydraulic mount is
+  compressed by X_e = -d_w (its w axis points from the body side to the engine side) and pushes
+  the body down with F_T of eq. (7): f_w = -F_T. The generalised force on q is -B_m^T A_m^T f,
+  so a hydraulic mount contributes a_m F_T with a_m = (A_m B_m)^T e_w, and X_e = -a_m . q.
+- Suspension j (spring k_s, damper c_s) joins the body corner at (x_j, y_j), which moves by
+  z_b + theta_bx y_j - theta_by x_j, to wheel j; tire j (k_t, c_t) joins wheel j to the road
+  displacement z_r,j (eq. (12) with the signs of one convention).
+- The engine's shaking force F_s and moment M_s (about its centre of mass) act on the engine
+  DOFs (:mod:`enginemount.components.crank_train`).
+
+State vector (:class:`StateIndex`): the 13 displacements, the 13 velocities, then the five
+fluid states of each hydraulic mount in the order of :mod:`enginemount.components.hydraulic_mount`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from enginemount.components import crank_train, road
+from enginemount.components import hydraulic_mount as hem
+from enginemount.errors import InputError
+from enginemount.params.schema import EngineMountLayout, VehicleParameters
+from enginemount.solvers.rosenbrock import JAC_SIGNATURE, OUTPUT_SIGNATURE, RHS_SIGNATURE
+
+DOF_NAMES = (
+    "engine_x", "engine_y", "engine_z", "engine_rx", "engine_ry", "engine_rz",
+    "body_z", "body_rx", "body_ry", "wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr",
+)  # fmt: skip
+DOF_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m", "rad", "rad", "m", "m", "m", "m")
+N_DOF = 13
+ENGINE = slice(0, 6)
+BODY_Z, BODY_RX, BODY_RY = 6, 7, 8
+WHEELS = (9, 10, 11, 12)
+CORNER_NAMES = ("fl", "fr", "rl", "rr")
+
+# Header of the packed parameter vector: positions of its blocks (stored as floats).
+(
+    H_N_HEM, H_MK, H_MC, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_ON,
+    H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES,
+) = range(13)  # fmt: skip
+HEADER = 16
+MOUNT_STRIDE = 2 * N_DOF + hem.N_PARAMETERS  # a (13), M^-1 a (13), mount parameters
+
+
+def dof_index(name: str) -> int:
+    """Index of a DOF by name; raises InputError naming the valid names."""
+    try:
+        return DOF_NAMES.index(name)
+    except ValueError:
+        raise InputError(f"unknown DOF {name!r}; the DOFs are: {', '.join(DOF_NAMES)}") from None
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class MountGeometry:
+    """One mount in the assembly: its kinematic map and its linear rates."""
+
+    name: str
+    axes: np.ndarray  # A: rows u, v, w in vehicle axes
+    kinematics: np.ndarray  # B: 3 x 13, deflection (engine minus body side) in vehicle axes
+    rates: np.ndarray  # along u, v, w [N/m]
+    damping: np.ndarray  # along u, v, w [N s/m]
+    hydraulic: bool
+    layout: EngineMountLayout
+    body_point: np.ndarray  # p_m: mount point relative to the body centre of mass
+
+    @property
+    def local_kinematics(self) -> np.ndarray:
+        """A B: deflection in mount axes per unit q (3 x 13)."""
+        return self.axes @ self.kinematics
+
+    @property
+    def axial(self) -> np.ndarray:
+        """a = (A B)^T e_w (13): the generalised-force direction of the axial force."""
+        return self.local_kinematics[2].copy()
+
+    def low_frequency_axial_rate(self) -> float:
+        """Axial rate at zero frequency [N/m].
+
+        A hydraulic mount at rest has no flow through track or decoupler (P1 = P2 = P), and
+        the pumped volume A_p X_e fills both chambers: P = A_p X_e / (C1 + C2), so
+        F_T = (k_r + A_p^2 / (C1 + C2)) X_e (eqs (1), (2), (7) at zero frequency).
+        """
+        if not self.hydraulic:
+            return float(self.rates[2])
+        h = self.layout.hydraulic
+        return h.rubber_stiffness + h.pumping_area**2 / (h.upper_chamber_compliance + h.lower_chamber_compliance)
+
+
+@dataclass(frozen=True)
+class StateIndex:
+    """Where each quantity sits in the state vector (built once)."""
+
+    n_states: int
+    displacement: slice
+    velocity: slice
+    fluid: dict[str, slice]
+
+    def names(self) -> list[str]:
+        """Name of every state, in order."""
+        names = list(DOF_NAMES) + [f"{n}_velocity" for n in DOF_NAMES]
+        for mount in self.fluid:
+            names += [f"{mount}_{s}" for s in hem.STATE_NAMES]
+        return names
+
+    def units(self) -> list[str]:
+        """Unit of every state, in order."""
+        units = list(DOF_UNITS) + [f"{u}/s" for u in DOF_UNITS]
+        for _ in self.fluid:
+            units += list(hem.STATE_UNITS)
+        return units
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """The assembled mechanical matrices and mount maps of a vehicle (no inputs yet).
+
+    Build with :func:`build_model`. ``mass``, ``stiffness`` and ``damping`` hold every linear
+    element: the mounts along u and v, rubber mounts along w, suspensions and tires. The
+    hydraulic mounts' axial force is not in them; it enters through :attr:`MountGeometry.axial`.
+    """
+
+    parameters: VehicleParameters
+    mass: np.ndarray
+    stiffness: np.ndarray
+    damping: np.ndarray
+    mounts: tuple[MountGeometry, ...]
+    index: StateIndex
+    corner_positions: np.ndarray  # (4, 2)
+    tire_stiffness: np.ndarray
+    tire_damping: np.ndarray
+    mount_types: tuple[str, ...] = field(default=())
+
+    @property
+    def hydraulic_mounts(self) -> tuple[MountGeometry, ...]:
+        return tuple(m for m in self.mounts if m.hydraulic)
+
+    def stiffness_with_axial_rates(self) -> np.ndarray:
+        """K with each hydraulic mount at its low-frequency axial rate (for undamped modes)."""
+        k = self.stiffness.copy()
+        for m in self.hydraulic_mounts:
+            a = m.axial
+            k += m.low_frequency_axial_rate() * np.outer(a, a)
+        return k
+
+    def gravity_load(self) -> np.ndarray:
+        """Generalised gravity forces on q [N, N m] (weights at the centres of mass)."""
+        p = self.parameters
+        g = p.gravity
+        f = np.zeros(N_DOF)
+        f[2] = -p.engine.mass * g
+        f[BODY_Z] = -p.body.sprung_mass * g
+        for j, name in enumerate(CORNER_NAMES):
+            f[WHEELS[j]] = -getattr(p.corners, name).unsprung_mass * g
+        return f
+
+
+def _mount_geometry(
+    name: str, layout: EngineMountLayout, engine_position: np.ndarray, hydraulic: bool
+) -> MountGeometry:
+    r = np.array(layout.position)
+    p = engine_position + r
+    b = np.zeros((3, N_DOF))
+    b[:, 0:3] = np.eye(3)
+    b[:, 3:6] = -_skew(r)  # theta x r = -r x theta
+    # body side: (0, 0, z_b) + (theta_x, theta_y, 0) x p
+    b[:, BODY_Z] -= np.array([0.0, 0.0, 1.0])
+    b[:, BODY_RX] -= np.cross([1.0, 0.0, 0.0], p)
+    b[:, BODY_RY] -= np.cross([0.0, 1.0, 0.0], p)
+    return MountGeometry(
+        name=name,
+        axes=np.array(layout.axes, dtype=float),
+        kinematics=b,
+        rates=np.array(layout.rates, dtype=float),
+        damping=np.array(layout.damping, dtype=float),
+        hydraulic=hydraulic,
+        layout=layout,
+        body_point=p,
+    )
+
+
+def build_model(vehicle: VehicleParameters, mounts: str | None = None) -> VehicleModel:
+    """Assemble the vehicle's matrices.
+
+    Parameters
+    ----------
+    vehicle
+        Validated vehicle parameters.
+    mounts
+        ``"hydraulic"`` or ``"rubber"`` for every mount, or ``None`` for each mount's own
+        ``type``.
+    """
+    if mounts not in (None, "hydraulic", "rubber"):
+        raise InputError(f"mounts = {mounts!r}: must be 'hydraulic', 'rubber' or None (each mount's own type)")
+    e = vehicle.engine
+    body = vehicle.body
+    mass = np.zeros((N_DOF, N_DOF))
+    mass[0:3, 0:3] = e.mass * np.eye(3)
+    mass[3:6, 3:6] = np.array(e.inertia, dtype=float)
+    mass[BODY_Z, BODY_Z] = body.sprung_mass
+    mass[BODY_RX, BODY_RX] = body.roll_inertia
+    mass[BODY_RY, BODY_RY] = body.pitch_inertia
+    stiffness = np.zeros((N_DOF, N_DOF))
+    damping = np.zeros((N_DOF, N_DOF))
+    geometries = []
+    engine_position = np.array(e.position)
+    for name, layout in vehicle.mounts.items():
+        kind = mounts or layout.type
+        geometry = _mount_geometry(name, layout, engine_position, kind == "hydraulic")
+        ab = geometry.local_kinematics
+        k_local = geometry.rates.copy()
+        c_local = geometry.damping.copy()
+        if geometry.hydraulic:
+            k_local[2] = 0.0
+            c_local[2] = 0.0
+        stiffness += ab.T @ np.diag(k_local) @ ab
+        damping += ab.T @ np.diag(c_local) @ ab
+        geometries.append(geometry)
+    corners = np.zeros((4, 2))
+    kt = np.zeros(4)
+    ct = np.zeros(4)
+    for j, name in enumerate(CORNER_NAMES):
+        corner = getattr(vehicle.corners, name)
+        x, y = corner.position
+        corners[j] = (x, y)
+        wheel = WHEELS[j]
+        mass[wheel, wheel] = corner.unsprung_mass
+        # suspension deflection: body corner minus wheel
+        s = np.zeros(N_DOF)
+        s[BODY_Z] = 1.0
+        s[BODY_RX] = y
+        s[BODY_RY] = -x
+        s[wheel] = -1.0
+        stiffness += corner.suspension_stiffness * np.outer(s, s)
+        damping += corner.suspension_damping * np.outer(s, s)
+        stiffness[wheel, wheel] += corner.tire_stiffness
+        damping[wheel, wheel] += corner.tire_damping
+        kt[j] = corner.tire_stiffness
+        ct[j] = corner.tire_damping
+    hydraulic_names = [g.name for g in geometries if g.hydraulic]
+    fluid = {
+        name: slice(2 * N_DOF + hem.N_STATES * i, 2 * N_DOF + hem.N_STATES * (i + 1))
+        for i, name in enumerate(hydraulic_names)
+    }
+    index = StateIndex(
+        n_states=2 * N_DOF + hem.N_STATES * len(hydraulic_names),
+        displacement=slice(0, N_DOF),
+        velocity=slice(N_DOF, 2 * N_DOF),
+        fluid=fluid,
+    )
+    return VehicleModel(
+        parameters=vehicle,
+        mass=mass,
+        stiffness=stiffness,
+        damping=damping,
+        mounts=tuple(geometries),
+        index=index,
+        corner_positions=corners,
+        tire_stiffness=kt,
+        tire_damping=ct,
+        mount_types=tuple("hydraulic" if g.hydraulic else "rubber" for g in geometries),
+    )
+
+
+# ----------------------------------------------------------------- inputs and packing
+@dataclass(frozen=True)
+class Inputs:
+    """Excitation of a run: engine speed (or none) and road table (or none)."""
+
+    engine_speed: float | None  # rad/s
+    road: road.RoadTable | None
+
+
+def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
+    """The packed parameter vector read by :func:`rhs`, :func:`jac` and :func:`output`."""
+    minv = np.linalg.inv(model.mass)
+    blocks: list[np.ndarray] = []
+    header = np.zeros(HEADER)
+    position = HEADER
+
+    def add(name: int, values: np.ndarray) -> None:
+        nonlocal position
+        header[name] = position
+        flat = np.ascontiguousarray(values, dtype=float).ravel()
+        blocks.append(flat)
+        position += flat.size
+
+    hydraulic = model.hydraulic_mounts
+    header[H_N_HEM] = len(hydraulic)
+    header[H_N_STATES] = model.index.n_states
+    add(H_MK, minv @ model.stiffness)
+    add(H_MC, minv @ model.damping)
+    mount_blocks = []
+    for m in hydraulic:
+        a = m.axial
+        mount_blocks.append(np.concatenate([a, minv @ a, hem.pack(m.layout.hydraulic)]))
+    add(H_MOUNTS, np.concatenate(mount_blocks) if mount_blocks else np.zeros(0))
+    gz = np.zeros((N_DOF, 4))
+    gv = np.zeros((N_DOF, 4))
+    for j in range(4):
+        unit = np.zeros(N_DOF)
+        unit[WHEELS[j]] = 1.0
+        gz[:, j] = minv @ unit * model.tire_stiffness[j]
+        gv[:, j] = minv @ unit * model.tire_damping[j]
+    add(H_ROAD_GZ, gz)
+    add(H_ROAD_GV, gv)
+    table = inputs.road
+    if table is None:
+        header[H_ROAD_ON] = 0.0
+        add(H_ROAD_TABLE, np.zeros(3))
+    else:
+        header[H_ROAD_ON] = 1.0
+        n = table.displacement.shape[0]
+        add(
+            H_ROAD_TABLE,
+            np.concatenate([[table.t0, table.time_step, n], table.displacement.ravel(), table.velocity.ravel()]),
+        )
+    add(H_ENGINE_GAIN, minv[:, 0:6])
+    header[H_ENGINE_ON] = 0.0 if inputs.engine_speed is None else 1.0
+    header[H_OMEGA] = 0.0 if inputs.engine_speed is None else float(inputs.engine_speed)
+    add(H_CRANK, crank_train.pack(model.parameters.engine.crank_train))
+    return np.concatenate([header, *blocks])
+
+
+@njit(cache=True)
+def _road_terms(t: float, p: np.ndarray, acc: np.ndarray) -> None:
+    table = int(p[H_ROAD_TABLE])
+    t0 = p[table]
+    dt = p[table + 1]
+    n = int(p[table + 2])
+    displacement = p[table + 3 : table + 3 + 4 * n].reshape((n, 4))
+    velocity = p[table + 3 + 4 * n : table + 3 + 8 * n].reshape((n, 4))
+    gz = int(p[H_ROAD_GZ])
+    gv = int(p[H_ROAD_GV])
+    for j in range(4):
+        z, zd = road.road_at(t, t0, dt, displacement, velocity, j)
+        for i in range(N_DOF):
+            acc[i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
+
+
+@njit(RHS_SIGNATURE, cache=True)
+def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
+    """d/dt of the full state (see the module docstring)."""
+    mk = int(p[H_MK])
+    mc = int(p[H_MC])
+    acc = np.zeros(N_DOF)
+    for i in range(N_DOF):
+        dydt[i] = y[N_DOF + i]
+        s = 0.0
+        for j in range(N_DOF):
+            s -= p[mk + N_DOF * i + j] * y[j] + p[mc + N_DOF * i + j] * y[N_DOF + j]
+        acc[i] = s
+    n_hem = int(p[H_N_HEM])
+    base = int(p[H_MOUNTS])
+    for m in range(n_hem):
+        o = base + MOUNT_STRIDE * m
+        xe = 0.0
+        ve = 0.0
+        for j in range(N_DOF):
+            xe -= p[o + j] * y[j]
+            ve -= p[o + j] * y[N_DOF + j]
+        s = 2 * N_DOF + hem.N_STATES * m
+        hem.derivatives(y, s, p, o + 2 * N_DOF, ve, dydt)
+        force = hem.force(y, s, p, o + 2 * N_DOF, xe, ve)
+        for i in range(N_DOF):
+            acc[i] += p[o + N_DOF + i] * force
+    if p[H_ROAD_ON] != 0.0:
+        _road_terms(t, p, acc)
+    if p[H_ENGINE_ON] != 0.0:
+        omega = p[H_OMEGA]
+        shake = np.empty(6)
+        crank_train.shaking(omega * t, omega, p, int(p[H_CRANK]), shake)
+        g = int(p[H_ENGINE_GAIN])
+        for i in range(N_DOF):
+            for k in range(6):
+                acc[i] += p[g + 6 * i + k] * shake[k]
+    for i in range(N_DOF):
+        dydt[N_DOF + i] = acc[i]
+
+
+@njit(JAC_SIGNATURE, cache=True)
+def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
+    """Analytic Jacobian of :func:`rhs` (inputs do not depend on the state)."""
+    n = jacobian.shape[0]
+    for i in range(n):
+        for j in range(n):
+            jacobian[i, j] = 0.0
+    mk = int(p[H_MK])
+    mc = int(p[H_MC])
+    for i in range(N_DOF):
+        jacobian[i, N_DOF + i] = 1.0
+        for j in range(N_DOF):
+            jacobian[N_DOF + i, j] = -p[mk + N_DOF * i + j]
+            jacobian[N_DOF + i, N_DOF + j] = -p[mc + N_DOF * i + j]
+    n_hem = int(p[H_N_HEM])
+    base = int(p[H_MOUNTS])
+    grad = np.empty(hem.N_STATES)
+    for m in range(n_hem):
+        o = base + MOUNT_STRIDE * m
+        po = o + 2 * N_DOF
+        s = 2 * N_DOF + hem.N_STATES * m
+        hem.jacobian(y, s, p, po, jacobian)
+        hem.force_gradient(y, s, p, po, grad)
+        gain = hem.velocity_gain(p, po)
+        k_r = p[po + hem.K_R]
+        c_r = p[po + hem.C_R]
+        for i in range(N_DOF):
+            ma = p[o + N_DOF + i]
+            for j in range(N_DOF):
+                # F_T depends on X_e = -a.q through k_r and on V_e = -a.v through c_r
+                jacobian[N_DOF + i, j] -= ma * k_r * p[o + j]
+                jacobian[N_DOF + i, N_DOF + j] -= ma * c_r * p[o + j]
+            for k in range(hem.N_STATES):
+                jacobian[N_DOF + i, s + k] += ma * grad[k]
+        for j in range(N_DOF):
+            jacobian[s + hem.P1, N_DOF + j] = -gain * p[o + j]
+
+
+@njit(OUTPUT_SIGNATURE, cache=True)
+def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """out = the 13 DOF, then each hydraulic mount's axial force F_T [N]."""
+    for i in range(N_DOF):
+        out[i] = y[i]
+    n_hem = int(p[H_N_HEM])
+    base = int(p[H_MOUNTS])
+    for m in range(n_hem):
+        o = base + MOUNT_STRIDE * m
+        xe = 0.0
+        ve = 0.0
+        for j in range(N_DOF):
+            xe -= p[o + j] * y[j]
+            ve -= p[o + j] * y[N_DOF + j]
+        out[N_DOF + m] = hem.force(y, 2 * N_DOF + hem.N_STATES * m, p, o + 2 * N_DOF, xe, ve)
+
+
+def state_scales(model: VehicleModel, displacement: float = 1e-3, speed: float = 1e-1) -> np.ndarray:
+    """Characteristic magnitude of every state for scaling inside the integrator."""
+    scales = np.empty(model.index.n_states)
+    scales[model.index.displacement] = displacement
+    scales[model.index.velocity] = speed
+    for m in model.hydraulic_mounts:
+        scales[model.index.fluid[m.name]] = hem.state_scales(m.layout.hydraulic, displacement, speed)
+    return scales
+
+
+def linearised_state_matrix(model: VehicleModel) -> np.ndarray:
+    """A = d(rhs)/dy at the static state (all states zero), no inputs."""
+    p = pack(model, Inputs(engine_speed=None, road=None))
+    a = np.zeros((model.index.n_states, model.index.n_states))
+    jac(0.0, np.zeros(model.index.n_states), p, a)
+    return a
+
+
+def mount_forces(model: VehicleModel, states: np.ndarray, p: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
+    """Force each mount puts into the body, in mount axes and in vehicle axes.
+
+    Parameters
+    ----------
+    states
+        State history, shape (n_times, n_states).
+    p
+        The packed vector the states were computed with.
+
+    Returns
+    -------
+    dict
+        ``{mount: {"local": (n, 3), "vehicle": (n, 3), "deflection": (n, 3)}}``: force on the
+        body along u, v, w [N]; the same in vehicle axes x, y, z [N]; deflection (engine side
+        minus body side) along u, v, w [m].
+    """
+    q = states[:, model.index.displacement]
+    v = states[:, model.index.velocity]
+    out_all = np.empty((states.shape[0], N_DOF + len(model.hydraulic_mounts)))
+    _outputs(states, p, out_all)
+    result = {}
+    h = 0
+    for m in model.mounts:
+        ab = m.local_kinematics
+        d = q @ ab.T
+        dv = v @ ab.T
+        local = d * m.rates + dv * m.damping
+        if m.hydraulic:
+            local[:, 2] = -out_all[:, N_DOF + h]
+            h += 1
+        result[m.name] = {"local": local, "vehicle": local @ m.axes, "deflection": d}
+    return result
+
+
+@njit(cache=True)
+def _outputs(states: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    row = np.empty(out.shape[1])
+    for k in range(states.shape[0]):
+        output(0.0, np.ascontiguousarray(states[k]), p, row)
+        for i in range(out.shape[1]):
+            out[k, i] = row[i]
+
+
+@dataclass(frozen=True)
+class StaticEquilibrium:
+    """Static deflection of the vehicle under gravity (linear, hydraulic mounts at their
+    low-frequency axial rate, fluid preload ignored).
+
+    Attributes
+    ----------
+    displacement
+        q of the loaded vehicle relative to unloaded springs [m, rad].
+    mount_deflection
+        Per mount, the deflection along u, v, w [m] (w negative: compressed).
+    mount_force
+        Per mount, the force on the body along u, v, w [N].
+    tire_force
+        Force of each tire on its wheel [N] (positive up).
+    exceeded
+        Mounts whose deflection along some axis exceeds the set's static_deflection_limit.
+    """
+
+    displacement: np.ndarray
+    mount_deflection: dict[str, np.ndarray]
+    mount_force: dict[str, np.ndarray]
+    tire_force: np.ndarray
+    limit: float
+    exceeded: list[str]
+
+
+def static_equilibrium(model: VehicleModel, limit: float | None = None) -> StaticEquilibrium:
+    """Solve K q = F_gravity and report each mount's static deflection.
+
+    ``limit`` overrides the vehicle set's ``static_deflection_limit`` [m].
+    """
+    k = model.stiffness_with_axial_rates()
+    q = np.linalg.solve(k, model.gravity_load())
+    limit = model.parameters.static_deflection_limit if limit is None else float(limit)
+    if not (math.isfinite(limit) and limit > 0):
+        raise InputError(f"static deflection limit = {limit!r} m: must be a finite number > 0")
+    deflection = {}
+    force = {}
+    exceeded = []
+    for m in model.mounts:
+        d = m.local_kinematics @ q
+        rates = m.rates.copy()
+        rates[2] = m.low_frequency_axial_rate()
+        deflection[m.name] = d
+        force[m.name] = rates * d
+        if np.abs(d).max() > limit:
+            exceeded.append(m.name)
+    tire = np.array([-model.tire_stiffness[j] * q[WHEELS[j]] for j in range(4)])
+    return StaticEquilibrium(q, deflection, force, tire, limit, exceeded)

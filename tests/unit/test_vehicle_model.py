@@ -1,0 +1,138 @@
+"""The full-vehicle assembly: Jacobian, static equilibrium, index map and bad inputs."""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import pytest
+
+from enginemount.components.road import SineRoad
+from enginemount.errors import InputError, ParameterError
+from enginemount.model import vehicle as vm
+from enginemount.params.loading import from_dict, load_vehicle
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return load_vehicle().model
+
+
+def _paper_table() -> dict[str, Any]:
+    path = resources.files("enginemount.params") / "data" / "vehicles" / "paper-source.toml"
+    return tomllib.loads(path.read_text())
+
+
+def test_jacobian_matches_finite_differences(paper) -> None:
+    model = vm.build_model(paper, "hydraulic")
+    table_road = SineRoad(amplitude=5e-3, frequency=2.0)
+    from enginemount.components.road import wheel_profiles
+
+    table = wheel_profiles(table_road, model.corner_positions[:, 0], model.corner_positions[:, 1], 1.0, 1e-3)
+    p = vm.pack(model, vm.Inputs(engine_speed=314.0, road=table))
+    scale = vm.state_scales(model)
+    rng = np.random.default_rng(3)
+    n = model.index.n_states
+    for _ in range(5):
+        y = rng.normal(size=n) * scale * 0.5
+        jac = np.zeros((n, n))
+        vm.jac(0.3, y, p, jac)
+        fd = np.zeros((n, n))
+        for j in range(n):
+            step = 1e-6 * scale[j]
+            plus, minus = y.copy(), y.copy()
+            plus[j] += step
+            minus[j] -= step
+            fp, fm = np.zeros(n), np.zeros(n)
+            vm.rhs(0.3, plus, p, fp)
+            vm.rhs(0.3, minus, p, fm)
+            fd[:, j] = (fp - fm) / (2 * step)
+        # compare in scaled form: J_s = D^-1 J D; central differences with step 1e-6 of the
+        # scale: truncation ~(1e-6)^2 relative, roundoff ~1e-16/1e-6 of |f|
+        js = jac * scale[None, :] / scale[:, None]
+        fs = fd * scale[None, :] / scale[:, None]
+        assert np.abs(js - fs).max() <= 1e-5 * np.abs(fs).max()
+
+
+def test_static_equilibrium_balances_gravity(paper) -> None:
+    model = vm.build_model(paper, "hydraulic")
+    eq = vm.static_equilibrium(model)
+    total = paper.gravity * (
+        paper.engine.mass
+        + paper.body.sprung_mass
+        + sum(getattr(paper.corners, c).unsprung_mass for c in vm.CORNER_NAMES)
+    )
+    assert eq.tire_force.sum() == pytest.approx(total, rel=1e-10)
+    # the mounts carry the engine's weight: sum of their forces on the body = -M_e g along z
+    force_on_body = sum(model.mounts[i].axes.T @ eq.mount_force[m.name] for i, m in enumerate(model.mounts))
+    assert force_on_body[2] == pytest.approx(-paper.engine.mass * paper.gravity, rel=1e-9)
+    assert abs(force_on_body[0]) < 1e-6 * paper.engine.mass * paper.gravity
+    # every mount is compressed along its vertical main axis, within the set's limit
+    for name, d in eq.mount_deflection.items():
+        assert d[2] < 0, name
+    assert eq.exceeded == []
+    assert vm.static_equilibrium(model, limit=1e-4).exceeded  # a tight limit is reported
+
+
+def test_index_map(paper) -> None:
+    hydraulic = vm.build_model(paper, "hydraulic")
+    rubber = vm.build_model(paper, "rubber")
+    assert hydraulic.index.n_states == 26 + 15
+    assert rubber.index.n_states == 26
+    names = hydraulic.index.names()
+    assert names[hydraulic.index.fluid["rear"].start] == "rear_upper_chamber_pressure"
+    assert len(names) == len(hydraulic.index.units()) == hydraulic.index.n_states
+    assert vm.dof_index("body_ry") == 8
+    with pytest.raises(InputError, match="unknown DOF 'body_yaw'; the DOFs are: engine_x"):
+        vm.dof_index("body_yaw")
+    with pytest.raises(InputError, match="mounts = 'soft'"):
+        vm.build_model(paper, "soft")
+
+
+def test_rubber_and_hydraulic_share_the_rubber_part(paper) -> None:
+    """The rubber mount is the hydraulic mount's rubber without fluid (model-notes section 1)."""
+    for m in vm.build_model(paper, "hydraulic").mounts:
+        assert m.layout.hydraulic.rubber_stiffness == pytest.approx(m.rates[2])
+        assert m.layout.hydraulic.rubber_damping == pytest.approx(m.damping[2])
+
+
+@pytest.mark.parametrize(
+    ("inertia", "fragment"),
+    [
+        ([[1, 0, 0], [0, 1, 0], [0, 0, 0]], "positive definite"),
+        ([[1, 0, 0], [0, -1, 0], [0, 0, 1]], "positive definite"),
+        ([[1, 0.5, 0], [0, 1, 0], [0, 0, 1]], "not symmetric"),
+        ([[1, 0, 0], [0, 1, 0], [0, 0, 5]], "triangle inequality"),
+    ],
+)
+def test_bad_inertia_tensor(inertia: list[list[float]], fragment: str) -> None:
+    data = _paper_table()
+    data["engine"]["inertia"] = inertia
+    with pytest.raises(ParameterError) as info:
+        from_dict(data, "vehicle", origin="v.toml")
+    assert "engine" in str(info.value) and fragment in str(info.value)
+
+
+def test_two_mounts_at_one_point() -> None:
+    data = _paper_table()
+    data["mounts"]["rear"]["position"] = copy.deepcopy(data["mounts"]["left"]["position"])
+    with pytest.raises(ParameterError, match=r"mounts\.rear and mounts\.left are at the same point"):
+        from_dict(data, "vehicle", origin="v.toml")
+
+
+def test_corner_layout_checked() -> None:
+    data = _paper_table()
+    data["corners"]["fl"]["position"] = ["-1.4 m", "0.72 m"]
+    with pytest.raises(ParameterError, match="front corners"):
+        from_dict(data, "vehicle", origin="v.toml")
+
+
+def test_paper_is_the_calibrated_source() -> None:
+    paper = load_vehicle("paper").model
+    source = load_vehicle("paper-source").model
+    assert paper.calibration is not None and source.calibration is None
+    assert paper.calibration.base == "built-in paper-source"
+    assert paper.engine == source.engine and paper.corners == source.corners
