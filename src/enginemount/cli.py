@@ -496,6 +496,12 @@ def calibrate_command(
     show_default=True,
     help="Sine road: all wheels in phase, or rear wheels delayed by wheelbase / vehicle speed.",
 )
+@click.option(
+    "--road-phases",
+    default=None,
+    metavar="LIST",
+    help="Sine road: phases of fl,fr,rl,rr (comma-separated); bare numbers in deg.",
+)
 @click.option("--road-class", default="C", show_default=True, metavar="A-H", help="ISO 8608 road class.")
 @click.option(
     "--vehicle-speed",
@@ -542,8 +548,9 @@ def calibrate_command(
 @_guard
 def simulate_command(
     vehicle: str | None, mounts: str | None, engine_speed: str | None, road_kind: str, road_amplitude: str,
-    road_frequency: str, road_phase: str, road_class: str, vehicle_speed: str, seed: int, bump_height: str,
-    bump_length: str, bump_time: str, duration: str, output_step: str, rtol: float, out: str, plot_path: str | None,
+    road_frequency: str, road_phase: str, road_phases: str | None, road_class: str, vehicle_speed: str,
+    seed: int, bump_height: str, bump_length: str, bump_time: str, duration: str, output_step: str,
+    rtol: float, out: str, plot_path: str | None,
 ) -> None:  # fmt: skip
     """Time response of the full vehicle to engine and road excitation (netCDF)."""
     from pydantic import ValidationError
@@ -571,10 +578,17 @@ def simulate_command(
                 "frequency": _quantity(road_frequency, "Hz", "--road-frequency"),
             }
             if road_phase == "wheelbase-delay":
+                if road_phases is not None:
+                    raise InputError("--road-phases cannot be combined with --road-phase wheelbase-delay")
                 fields |= {
                     "phase_mode": "wheelbase-delay",
                     "vehicle_speed": _quantity(vehicle_speed, "m/s", "--vehicle-speed"),
                 }
+            elif road_phases is not None:
+                items = [item.strip() for item in road_phases.split(",")]
+                if len(items) != 4:
+                    raise InputError(f"--road-phases = {road_phases!r}: give 4 phases (fl,fr,rl,rr)")
+                fields["phases"] = [_quantity(i if not _bare(i) else f"{i} deg", "rad", "--road-phases") for i in items]
             road_input = road.SineRoad(**fields)
         elif road_kind == "iso8608":
             road_input = road.Iso8608Road(
@@ -598,6 +612,9 @@ def simulate_command(
     if speed is None and road_input is None:
         raise InputError("nothing excites the vehicle: give --engine-speed and/or --road sine|iso8608|bump")
     parameters = loading.load_vehicle(vehicle)
+    from enginemount.model.vehicle import build_model, static_equilibrium
+
+    _warn_static(static_equilibrium(build_model(parameters.model, mounts)))  # type: ignore[arg-type]
     result = simulate(
         parameters.model,  # type: ignore[arg-type]
         duration=_quantity(duration, "s", "--duration"), mounts=mounts, engine_speed=speed, road_input=road_input,
