@@ -639,6 +639,219 @@ def _bare(text: str) -> bool:
     return True
 
 
+def _mount_types(text: str) -> list[str]:
+    types = [t.strip() for t in text.split(",") if t.strip()]
+    for kind in types:
+        if kind not in ("hydraulic", "rubber"):
+            raise InputError(f"--mounts = {text!r}: each must be hydraulic or rubber (comma-separated)")
+    if not types or len(set(types)) != len(types):
+        raise InputError(f"--mounts = {text!r}: give hydraulic, rubber or hydraulic,rubber")
+    return types
+
+
+def _grid(low_text: str, high_text: str, points: int, spacing: str, unit: str, low_name: str, high_name: str) -> Any:
+    import numpy as np
+
+    low = _quantity(low_text, unit, low_name) if unit != "rpm" else _rpm(low_text, low_name)
+    high = _quantity(high_text, unit, high_name) if unit != "rpm" else _rpm(high_text, high_name)
+    if not low > 0:
+        raise InputError(f"{low_name} = {low_text!r}: must be > 0")
+    if not high >= low:
+        raise InputError(f"{high_name} = {high_text!r}: must be >= {low_name} ({low:g})")
+    if points < 1 or (points == 1 and high != low):
+        raise InputError(f"--points = {points}: must be >= 2 (or 1 with equal limits)")
+    return np.linspace(low, high, points) if spacing == "linear" else np.geomspace(low, high, points)
+
+
+def _rpm(text: str, option: str) -> float:
+    value = _quantity(text if not _bare(text) else f"{text} rpm", "rad/s", option)
+    return value * 30.0 / 3.141592653589793
+
+
+def _progress_runner(label: str, quiet: bool) -> Any:
+    """A context manager yielding a progress callback (a rich bar on a terminal)."""
+    import contextlib
+
+    if quiet or not sys.stderr.isatty():
+        return contextlib.nullcontext(None)
+
+    @contextlib.contextmanager
+    def bar() -> Any:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+        with Progress(
+            "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), "points",
+            TimeElapsedColumn(), TimeRemainingColumn(), transient=True,
+        ) as progress:  # fmt: skip
+            task = progress.add_task(label, total=None)
+            yield lambda done, total: progress.update(task, completed=done, total=total)
+
+    return bar()
+
+
+def _write_sweep(result: Any, out: Any, figures: dict[str, Any]) -> list[str]:
+    from enginemount.analyses.frequency_response import csv_rows
+    from enginemount.results.io import save_figure, write_csv, write_netcdf
+
+    written = [str(write_netcdf(result, out / "sweep.nc"))]
+    columns, rows = csv_rows(result)
+    written.append(str(write_csv(out / "sweep.csv", columns, rows)))
+    for name, figure in figures.items():
+        written.append(str(save_figure(figure, out / f"{name}.png")))
+    return written
+
+
+def _sweep_folder(out: str) -> Any:
+    from pathlib import Path
+
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"--out = {out!r}: exists and is not a folder")
+    parent = folder.parent if str(folder.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"--out = {out!r}: folder {str(parent)!r} does not exist")
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+def _report_failures(result: Any) -> None:
+    if result.attrs["n_failures"]:
+        click.echo(f"error: {result.attrs['n_failures']} point(s) failed; they are stored as missing:", err=True)
+        click.echo(result.attrs["failures"], err=True)
+        sys.exit(EXIT_POINTS_FAILED)
+
+
+@main.group("sweep")
+def sweep_group() -> None:
+    """Steady-state frequency responses: against road frequency or engine speed."""
+
+
+_common_sweep_options = [
+    click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper."),
+    click.option(
+        "--mounts", "mounts", default="hydraulic,rubber", show_default=True, help="Mount types, comma-separated."
+    ),
+    click.option("--points", default=40, show_default=True, type=int, help="Number of points."),
+    click.option("--spacing", type=click.Choice(["linear", "log"]), default="log", show_default=True),
+    click.option("--method", type=click.Choice(["time", "linear"]), default="time", show_default=True,
+                 help="time: nonlinear model to periodic steady state; linear: linearised, frequency domain."),
+    click.option("--out", "out", required=True, metavar="DIR", help="Folder for sweep.nc, sweep.csv and figures."),
+    click.option("--resume", is_flag=True, help="Complete an interrupted sweep in DIR without recomputing its points."),
+    click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores)."),
+    click.option("--quiet", is_flag=True, help="No progress bar."),
+]  # fmt: skip
+
+
+def _with_options(options: list[Any]) -> Callable[..., Any]:
+    def decorate(function: Callable[..., Any]) -> Callable[..., Any]:
+        for option in reversed(options):
+            function = option(function)
+        return function
+
+    return decorate
+
+
+@sweep_group.command("road")
+@_with_options(_common_sweep_options)
+@click.option(
+    "--amplitude", default="5 mm", show_default=True, metavar="QTY", help="Road amplitude; bare numbers in m."
+)
+@click.option("--road-phase", type=click.Choice(["in-phase", "wheelbase-delay"]), default="in-phase", show_default=True)
+@click.option(
+    "--vehicle-speed",
+    default="20 m/s",
+    show_default=True,
+    metavar="QTY",
+    help="For the wheelbase delay; bare numbers in m/s.",
+)
+@click.option(
+    "--freq-min", default="0.5 Hz", show_default=True, metavar="QTY", help="Lowest road frequency; bare numbers in Hz."
+)
+@click.option(
+    "--freq-max", default="20 Hz", show_default=True, metavar="QTY", help="Highest road frequency; bare numbers in Hz."
+)
+@_guard
+def sweep_road_command(
+    vehicle: str | None, mounts: str, points: int, spacing: str, method: str, out: str, resume: bool,
+    workers: int | None, quiet: bool, amplitude: str, road_phase: str, vehicle_speed: str, freq_min: str, freq_max: str,
+) -> None:  # fmt: skip
+    """Steady-state amplitude against road frequency (the paper's Figs. 5-10)."""
+    from enginemount.analyses.frequency_response import road_sweep
+    from enginemount.params import loading
+    from enginemount.plots.sweep import road_figures
+    from enginemount.results.store import PointStore
+
+    types = _mount_types(mounts)
+    frequencies = _grid(freq_min, freq_max, points, spacing, "Hz", "--freq-min", "--freq-max")
+    road_amplitude = _quantity(amplitude, "m", "--amplitude")
+    speed = _quantity(vehicle_speed, "m/s", "--vehicle-speed") if road_phase == "wheelbase-delay" else None
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers = {workers}: must be >= 1")
+    parameters = loading.load_vehicle(vehicle)
+    folder = _sweep_folder(out)
+    config = {
+        "sweep": "road", "parameters": parameters.to_json(), "mounts": types, "frequencies": frequencies.tolist(),
+        "amplitude": road_amplitude, "road_phase": road_phase, "vehicle_speed": speed, "method": method,
+    }  # fmt: skip
+    store = PointStore(folder, config, resume) if method == "time" else None
+    with _progress_runner("road sweep", quiet) as progress:
+        result = road_sweep(
+            parameters.model, frequencies, mount_types=types, amplitude=road_amplitude, road_phase=road_phase,  # type: ignore[arg-type]
+            vehicle_speed=speed, method=method, workers=workers, store=store, progress=progress,
+            parameters_json=parameters.to_json(),
+        )  # fmt: skip
+    result.attrs["parameters_origin"] = parameters.origin
+    for path in _write_sweep(result, folder, road_figures(result)):
+        if not quiet:
+            click.echo(f"wrote {path}")
+    _report_failures(result)
+
+
+@sweep_group.command("engine")
+@_with_options(_common_sweep_options)
+@click.option(
+    "--rpm-min", default="800", show_default=True, metavar="QTY", help="Lowest engine speed; bare numbers in rpm."
+)
+@click.option(
+    "--rpm-max", default="6000", show_default=True, metavar="QTY", help="Highest engine speed; bare numbers in rpm."
+)
+@_guard
+def sweep_engine_command(
+    vehicle: str | None, mounts: str, points: int, spacing: str, method: str, out: str, resume: bool,
+    workers: int | None, quiet: bool, rpm_min: str, rpm_max: str,
+) -> None:  # fmt: skip
+    """Steady-state amplitude per engine order against engine speed."""
+    from enginemount.analyses.frequency_response import engine_sweep
+    from enginemount.params import loading
+    from enginemount.plots.sweep import engine_figures
+    from enginemount.results.store import PointStore
+
+    types = _mount_types(mounts)
+    rpm = _grid(rpm_min, rpm_max, points, spacing, "rpm", "--rpm-min", "--rpm-max")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers = {workers}: must be >= 1")
+    parameters = loading.load_vehicle(vehicle)
+    folder = _sweep_folder(out)
+    config = {
+        "sweep": "engine",
+        "parameters": parameters.to_json(),
+        "mounts": types,
+        "rpm": rpm.tolist(),
+        "method": method,
+    }
+    store = PointStore(folder, config, resume) if method == "time" else None
+    with _progress_runner("engine sweep", quiet) as progress:
+        result = engine_sweep(
+            parameters.model, rpm, mount_types=types, method=method, workers=workers, store=store,  # type: ignore[arg-type]
+            progress=progress, parameters_json=parameters.to_json(),
+        )  # fmt: skip
+    result.attrs["parameters_origin"] = parameters.origin
+    for path in _write_sweep(result, folder, engine_figures(result)):
+        if not quiet:
+            click.echo(f"wrote {path}")
+    _report_failures(result)
+
+
 def _print_rows(columns: list[str], rows: list[dict[str, Any]], name: str, origin: str) -> None:
     click.echo(f"mount {name} ({origin})")
     click.echo("  ".join(f"{c:>18}" for c in columns))

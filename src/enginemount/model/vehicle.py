@@ -69,11 +69,14 @@ CORNER_NAMES = ("fl", "fr", "rl", "rr")
 
 # Header of the packed parameter vector: positions of its blocks (stored as floats).
 (
-    H_N_HEM, H_MK, H_MC, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_ON,
-    H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES,
-) = range(13)  # fmt: skip
+    H_N_HEM, H_MK, H_MC, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
+    H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES, H_N_MOUNTS, H_OUT_MOUNTS, H_ROAD_SINE,
+) = range(16)  # fmt: skip
 HEADER = 16
 MOUNT_STRIDE = 2 * N_DOF + hem.N_PARAMETERS  # a (13), M^-1 a (13), mount parameters
+# per mount, for the outputs: A B (3 x 13), rates (3), damping (3), A (3 x 3), hydraulic index
+OUT_MOUNT_STRIDE = 3 * N_DOF + 3 + 3 + 9 + 1
+ROAD_NONE, ROAD_TABLE, ROAD_SINE = 0, 1, 2
 
 
 def dof_index(name: str) -> int:
@@ -301,11 +304,31 @@ def build_model(vehicle: VehicleParameters, mounts: str | None = None) -> Vehicl
 
 # ----------------------------------------------------------------- inputs and packing
 @dataclass(frozen=True)
+class SineInput:
+    """A sine road evaluated exactly inside the right-hand side: z_j = A sin(w t + phi_j)."""
+
+    amplitude: float  # m
+    frequency: float  # Hz
+    phases: tuple[float, float, float, float]  # rad, wheels fl, fr, rl, rr
+
+
+@dataclass(frozen=True)
 class Inputs:
-    """Excitation of a run: engine speed (or none) and road table (or none)."""
+    """Excitation of a run: engine speed (or none) and road (a table, an exact sine, or none)."""
 
     engine_speed: float | None  # rad/s
-    road: road.RoadTable | None
+    road: road.RoadTable | SineInput | None
+
+
+def sine_input(model: VehicleModel, sine: road.SineRoad) -> SineInput:
+    """The exact-sine form of a sine road for this vehicle (phases from the wheelbase delay)."""
+    if sine.phase_mode == "wheelbase-delay":
+        x = model.corner_positions[:, 0]
+        delay = (x.max() - x) / sine.vehicle_speed
+        phases = tuple(float(-2 * math.pi * sine.frequency * d) for d in delay)
+    else:
+        phases = tuple(float(v) for v in sine.phases)
+    return SineInput(sine.amplitude, sine.frequency, phases)  # type: ignore[arg-type]
 
 
 def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
@@ -342,51 +365,79 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     add(H_ROAD_GZ, gz)
     add(H_ROAD_GV, gv)
     table = inputs.road
-    if table is None:
-        header[H_ROAD_ON] = 0.0
-        add(H_ROAD_TABLE, np.zeros(3))
-    else:
-        header[H_ROAD_ON] = 1.0
+    header[H_ROAD_MODE] = ROAD_NONE
+    add(H_ROAD_TABLE, np.zeros(3))
+    add(H_ROAD_SINE, np.zeros(6))
+    if isinstance(table, road.RoadTable):
+        header[H_ROAD_MODE] = ROAD_TABLE
         n = table.displacement.shape[0]
         add(
             H_ROAD_TABLE,
             np.concatenate([[table.t0, table.time_step, n], table.displacement.ravel(), table.velocity.ravel()]),
         )
+    elif isinstance(table, SineInput):
+        header[H_ROAD_MODE] = ROAD_SINE
+        add(H_ROAD_SINE, np.array([table.amplitude, 2 * math.pi * table.frequency, *table.phases]))
     add(H_ENGINE_GAIN, minv[:, 0:6])
     header[H_ENGINE_ON] = 0.0 if inputs.engine_speed is None else 1.0
     header[H_OMEGA] = 0.0 if inputs.engine_speed is None else float(inputs.engine_speed)
     add(H_CRANK, crank_train.pack(model.parameters.engine.crank_train))
+    header[H_N_MOUNTS] = len(model.mounts)
+    out_blocks = []
+    h = 0
+    for m in model.mounts:
+        k = m.rates.copy()
+        c = m.damping.copy()
+        index = -1.0
+        if m.hydraulic:
+            k[2] = 0.0
+            c[2] = 0.0
+            index = float(h)
+            h += 1
+        out_blocks.append(np.concatenate([m.local_kinematics.ravel(), k, c, m.axes.ravel(), [index]]))
+    add(H_OUT_MOUNTS, np.concatenate(out_blocks))
     return np.concatenate([header, *blocks])
 
 
 @njit(cache=True)
-def _road_terms(t: float, p: np.ndarray, acc: np.ndarray) -> None:
+def _road_terms(t: float, p: np.ndarray, acc: np.ndarray, o: int) -> None:
+    """Add the tire forces of the road to the accelerations acc[o:o+13]."""
+    gz = int(p[H_ROAD_GZ])
+    gv = int(p[H_ROAD_GV])
+    if p[H_ROAD_MODE] == ROAD_SINE:
+        sine = int(p[H_ROAD_SINE])
+        amplitude = p[sine]
+        omega = p[sine + 1]
+        for j in range(4):
+            phase = omega * t + p[sine + 2 + j]
+            z = amplitude * math.sin(phase)
+            zd = amplitude * omega * math.cos(phase)
+            for i in range(N_DOF):
+                acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
+        return
     table = int(p[H_ROAD_TABLE])
     t0 = p[table]
     dt = p[table + 1]
     n = int(p[table + 2])
     displacement = p[table + 3 : table + 3 + 4 * n].reshape((n, 4))
     velocity = p[table + 3 + 4 * n : table + 3 + 8 * n].reshape((n, 4))
-    gz = int(p[H_ROAD_GZ])
-    gv = int(p[H_ROAD_GV])
     for j in range(4):
         z, zd = road.road_at(t, t0, dt, displacement, velocity, j)
         for i in range(N_DOF):
-            acc[i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
+            acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
 
 
 @njit(RHS_SIGNATURE, cache=True)
 def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
-    """d/dt of the full state (see the module docstring)."""
+    """d/dt of the full state (see the module docstring); allocation-free on the road path."""
     mk = int(p[H_MK])
     mc = int(p[H_MC])
-    acc = np.zeros(N_DOF)
     for i in range(N_DOF):
         dydt[i] = y[N_DOF + i]
         s = 0.0
         for j in range(N_DOF):
             s -= p[mk + N_DOF * i + j] * y[j] + p[mc + N_DOF * i + j] * y[N_DOF + j]
-        acc[i] = s
+        dydt[N_DOF + i] = s
     n_hem = int(p[H_N_HEM])
     base = int(p[H_MOUNTS])
     for m in range(n_hem):
@@ -400,9 +451,9 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         hem.derivatives(y, s, p, o + 2 * N_DOF, ve, dydt)
         force = hem.force(y, s, p, o + 2 * N_DOF, xe, ve)
         for i in range(N_DOF):
-            acc[i] += p[o + N_DOF + i] * force
-    if p[H_ROAD_ON] != 0.0:
-        _road_terms(t, p, acc)
+            dydt[N_DOF + i] += p[o + N_DOF + i] * force
+    if p[H_ROAD_MODE] != ROAD_NONE:
+        _road_terms(t, p, dydt, N_DOF)
     if p[H_ENGINE_ON] != 0.0:
         omega = p[H_OMEGA]
         shake = np.empty(6)
@@ -410,9 +461,7 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         g = int(p[H_ENGINE_GAIN])
         for i in range(N_DOF):
             for k in range(6):
-                acc[i] += p[g + 6 * i + k] * shake[k]
-    for i in range(N_DOF):
-        dydt[N_DOF + i] = acc[i]
+                dydt[N_DOF + i] += p[g + 6 * i + k] * shake[k]
 
 
 @njit(JAC_SIGNATURE, cache=True)
@@ -453,13 +502,30 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
             jacobian[s + hem.P1, N_DOF + j] = -gain * p[o + j]
 
 
+def output_names(model: VehicleModel) -> list[str]:
+    """Names of the outputs of :func:`output`, in order."""
+    names = list(DOF_NAMES)
+    names += [f"force_{m.name}_{axis}" for m in model.mounts for axis in "xyz"]
+    names.append("transmitted_force_z")
+    names += [f"axial_force_{m.name}" for m in model.hydraulic_mounts]
+    return names
+
+
+def output_units(model: VehicleModel) -> list[str]:
+    """Units of the outputs of :func:`output`, in order."""
+    return list(DOF_UNITS) + ["N"] * (3 * len(model.mounts) + 1 + len(model.hydraulic_mounts))
+
+
 @njit(OUTPUT_SIGNATURE, cache=True)
 def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """out = the 13 DOF, then each hydraulic mount's axial force F_T [N]."""
+    """The 13 DOF; each mount's force on the body in vehicle axes (x, y, z); their total along
+    z (``transmitted_force_z``); each hydraulic mount's axial force F_T (see :func:`output_names`)."""
     for i in range(N_DOF):
         out[i] = y[i]
     n_hem = int(p[H_N_HEM])
+    n_mounts = int(p[H_N_MOUNTS])
     base = int(p[H_MOUNTS])
+    axial_out = N_DOF + 3 * n_mounts + 1
     for m in range(n_hem):
         o = base + MOUNT_STRIDE * m
         xe = 0.0
@@ -467,7 +533,36 @@ def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
         for j in range(N_DOF):
             xe -= p[o + j] * y[j]
             ve -= p[o + j] * y[N_DOF + j]
-        out[N_DOF + m] = hem.force(y, 2 * N_DOF + hem.N_STATES * m, p, o + 2 * N_DOF, xe, ve)
+        out[axial_out + m] = hem.force(y, 2 * N_DOF + hem.N_STATES * m, p, o + 2 * N_DOF, xe, ve)
+    total = 0.0
+    ob = int(p[H_OUT_MOUNTS])
+    for m in range(n_mounts):
+        o = ob + OUT_MOUNT_STRIDE * m
+        local0 = 0.0
+        local1 = 0.0
+        local2 = 0.0
+        for axis in range(3):
+            d = 0.0
+            dv = 0.0
+            for j in range(N_DOF):
+                d += p[o + N_DOF * axis + j] * y[j]
+                dv += p[o + N_DOF * axis + j] * y[N_DOF + j]
+            f = p[o + 3 * N_DOF + axis] * d + p[o + 3 * N_DOF + 3 + axis] * dv
+            if axis == 0:
+                local0 = f
+            elif axis == 1:
+                local1 = f
+            else:
+                local2 = f
+        index = int(p[o + 3 * N_DOF + 15])
+        if index >= 0:
+            local2 = -out[axial_out + index]
+        a = o + 3 * N_DOF + 6
+        for k in range(3):
+            # vehicle axes: f = A^T f_local, A rows u, v, w
+            out[N_DOF + 3 * m + k] = p[a + k] * local0 + p[a + 3 + k] * local1 + p[a + 6 + k] * local2
+        total += out[N_DOF + 3 * m + 2]
+    out[N_DOF + 3 * n_mounts] = total
 
 
 def state_scales(model: VehicleModel, displacement: float = 1e-3, speed: float = 1e-1) -> np.ndarray:
@@ -507,20 +602,28 @@ def mount_forces(model: VehicleModel, states: np.ndarray, p: np.ndarray) -> dict
     """
     q = states[:, model.index.displacement]
     v = states[:, model.index.velocity]
-    out_all = np.empty((states.shape[0], N_DOF + len(model.hydraulic_mounts)))
-    _outputs(states, p, out_all)
+    out_all = evaluate_outputs(states, p, len(output_names(model)))
+    axial = N_DOF + 3 * len(model.mounts) + 1
     result = {}
     h = 0
-    for m in model.mounts:
+    for i, m in enumerate(model.mounts):
         ab = m.local_kinematics
         d = q @ ab.T
         dv = v @ ab.T
         local = d * m.rates + dv * m.damping
         if m.hydraulic:
-            local[:, 2] = -out_all[:, N_DOF + h]
+            local[:, 2] = -out_all[:, axial + h]
             h += 1
-        result[m.name] = {"local": local, "vehicle": local @ m.axes, "deflection": d}
+        vehicle = out_all[:, N_DOF + 3 * i : N_DOF + 3 * i + 3]
+        result[m.name] = {"local": local, "vehicle": vehicle, "deflection": d}
     return result
+
+
+def evaluate_outputs(states: np.ndarray, p: np.ndarray, count: int) -> np.ndarray:
+    """:func:`output` at every row of a state history, shape (n_times, count)."""
+    out = np.empty((states.shape[0], count))
+    _outputs(np.ascontiguousarray(states), p, out)
+    return out
 
 
 @njit(cache=True)

@@ -1,0 +1,112 @@
+"""Figures of frequency sweeps, like the paper's Figs. 5-10 (reads a sweep Dataset)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: The paper's Figs. 5-10 in our axes: (figure, our quantity, the paper's name for it).
+PAPER_FIGURES = (
+    (5, "engine_z", "engine displacement in paper x"),
+    (6, "engine_x", "engine displacement in paper y"),
+    (7, "engine_y", "engine displacement in paper z"),
+    (8, "engine_rx", "engine rotation about paper y"),
+    (9, "engine_ry", "engine rotation about paper z"),
+    (10, "transmitted_force_z", "transmitted force in paper x"),
+)
+_SCALE = {"m": (1e3, "mm"), "rad": (1e3, "mrad"), "N": (1.0, "N")}
+
+
+def _axes_label(result: Any, quantity: str) -> tuple[float, str]:
+    factor, unit = _SCALE.get(result[quantity].attrs.get("units", ""), (1.0, result[quantity].attrs.get("units", "")))
+    return factor, unit
+
+
+def plot_road_figure(result: Any, quantity: str, title: str = "", axis: Any = None) -> Any:
+    """Amplitude of ``quantity`` (first harmonic) against road frequency, per mount type."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = None
+    if axis is None:
+        fig, axis = plt.subplots(figsize=(6.4, 4.0))
+    factor, unit = _axes_label(result, quantity)
+    f = result["frequency"].values
+    styles = {"hydraulic": ("C0", "-o"), "rubber": ("C3", "--s")}
+    for kind in result["mount_type"].values:
+        color, style = styles.get(str(kind), ("k", "-"))
+        values = factor * result[quantity].sel(mount_type=kind, harmonic=1.0).values
+        axis.plot(f, values, style, color=color, ms=3, label=f"{kind} mounts")
+    if f.max() / f.min() > 10:
+        axis.set_xscale("log")
+    axis.set_xlabel("road frequency [Hz]")
+    axis.set_ylabel(f"{quantity} amplitude [{unit}]")
+    axis.set_yscale("log")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    axis.set_title(title or quantity, fontsize=9)
+    return fig if fig is not None else axis.figure
+
+
+def road_figures(result: Any) -> dict[str, Any]:
+    """One figure per paper figure (Figs. 5-10) and an overview of all six."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figures = {}
+    for number, quantity, paper in PAPER_FIGURES:
+        figures[f"fig{number:02d}_{quantity}"] = plot_road_figure(
+            result, quantity, f"{quantity} ({paper}; paper Fig. {number})"
+        )
+    overview, axes = plt.subplots(3, 2, figsize=(11, 11))
+    for axis, (number, quantity, paper) in zip(axes.ravel(), PAPER_FIGURES, strict=True):
+        plot_road_figure(result, quantity, f"Fig. {number}: {quantity} ({paper})", axis=axis)
+    amplitude = 1e3 * result.attrs.get("road_amplitude_m", np.nan)
+    overview.suptitle(
+        f"steady state against road frequency, road amplitude {amplitude:g} mm, method {result.attrs.get('method', '')}"
+    )
+    overview.tight_layout()
+    figures["sweep"] = overview
+    return figures
+
+
+def engine_figures(result: Any) -> dict[str, Any]:
+    """Amplitude per engine order against engine speed for the engine DOFs and the force."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    quantities = (
+        "engine_x",
+        "engine_y",
+        "engine_z",
+        "engine_rx",
+        "engine_ry",
+        "engine_rz",
+        "body_z",
+        "transmitted_force_z",
+    )
+    fig, axes = plt.subplots(4, 2, figsize=(11, 13))
+    rpm = result["engine_speed"].values
+    for axis, quantity in zip(axes.ravel(), quantities, strict=True):
+        factor, unit = _axes_label(result, quantity)
+        for k, kind in enumerate(result["mount_type"].values):
+            for order in (1.0, 2.0, 4.0):
+                values = factor * result[quantity].sel(mount_type=kind, order=order).values
+                if np.nanmax(np.abs(values), initial=0.0) <= 0:
+                    continue
+                axis.plot(rpm, values, ("-" if k == 0 else "--"), label=f"{kind}, order {order:g}")
+        axis.set_yscale("log")
+        axis.set_xlabel("engine speed [rpm]")
+        axis.set_ylabel(f"{quantity} [{unit}]")
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend(fontsize=7)
+    fig.suptitle("steady state against engine speed, per engine order")
+    fig.tight_layout()
+    return {"engine_sweep": fig}
