@@ -721,6 +721,23 @@ def _report_failures(result: Any) -> None:
         sys.exit(EXIT_POINTS_FAILED)
 
 
+def _sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
+    from enginemount.analyses.frequency_response import SweepSettings
+    from enginemount.solvers.periodic import SteadyStateSettings
+
+    if not (0 < tolerance < 0.1):
+        raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
+    if not (1e-12 < rtol < 1e-2):
+        raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
+    if max_periods < 3:
+        raise InputError(f"--max-periods = {max_periods}: must be >= 3")
+    return SweepSettings(
+        SteadyStateSettings(
+            rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, samples_per_period=64, max_periods=max_periods
+        )
+    )
+
+
 @main.group("sweep")
 def sweep_group() -> None:
     """Steady-state frequency responses: against road frequency or engine speed."""
@@ -739,6 +756,11 @@ _common_sweep_options = [
     click.option("--resume", is_flag=True, help="Complete an interrupted sweep in DIR without recomputing its points."),
     click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores)."),
     click.option("--quiet", is_flag=True, help="No progress bar."),
+    click.option("--tolerance", default=1e-4, show_default=True, type=float,
+                 help="Steady-state tolerance (estimated remaining relative change)."),
+    click.option("--rtol", default=1e-6, show_default=True, type=float, help="Integrator relative tolerance."),
+    click.option("--max-periods", default=2000, show_default=True, type=int,
+                 help="Periods after which a point without a steady state is declared failed."),
 ]  # fmt: skip
 
 
@@ -773,7 +795,8 @@ def _with_options(options: list[Any]) -> Callable[..., Any]:
 @_guard
 def sweep_road_command(
     vehicle: str | None, mounts: str, points: int, spacing: str, method: str, out: str, resume: bool,
-    workers: int | None, quiet: bool, amplitude: str, road_phase: str, vehicle_speed: str, freq_min: str, freq_max: str,
+    workers: int | None, quiet: bool, tolerance: float, rtol: float, max_periods: int, amplitude: str,
+    road_phase: str, vehicle_speed: str, freq_min: str, freq_max: str,
 ) -> None:  # fmt: skip
     """Steady-state amplitude against road frequency (the paper's Figs. 5-10)."""
     from enginemount.analyses.frequency_response import road_sweep
@@ -789,15 +812,17 @@ def sweep_road_command(
         raise InputError(f"--workers = {workers}: must be >= 1")
     parameters = loading.load_vehicle(vehicle)
     folder = _sweep_folder(out)
+    settings = _sweep_settings(tolerance, rtol, max_periods)
     config = {
         "sweep": "road", "parameters": parameters.to_json(), "mounts": types, "frequencies": frequencies.tolist(),
         "amplitude": road_amplitude, "road_phase": road_phase, "vehicle_speed": speed, "method": method,
+        "settings": repr(settings),
     }  # fmt: skip
     store = PointStore(folder, config, resume) if method == "time" else None
     with _progress_runner("road sweep", quiet) as progress:
         result = road_sweep(
             parameters.model, frequencies, mount_types=types, amplitude=road_amplitude, road_phase=road_phase,  # type: ignore[arg-type]
-            vehicle_speed=speed, method=method, workers=workers, store=store, progress=progress,
+            vehicle_speed=speed, method=method, settings=settings, workers=workers, store=store, progress=progress,
             parameters_json=parameters.to_json(),
         )  # fmt: skip
     result.attrs["parameters_origin"] = parameters.origin
@@ -818,7 +843,7 @@ def sweep_road_command(
 @_guard
 def sweep_engine_command(
     vehicle: str | None, mounts: str, points: int, spacing: str, method: str, out: str, resume: bool,
-    workers: int | None, quiet: bool, rpm_min: str, rpm_max: str,
+    workers: int | None, quiet: bool, tolerance: float, rtol: float, max_periods: int, rpm_min: str, rpm_max: str,
 ) -> None:  # fmt: skip
     """Steady-state amplitude per engine order against engine speed."""
     from enginemount.analyses.frequency_response import engine_sweep
@@ -832,24 +857,81 @@ def sweep_engine_command(
         raise InputError(f"--workers = {workers}: must be >= 1")
     parameters = loading.load_vehicle(vehicle)
     folder = _sweep_folder(out)
+    settings = _sweep_settings(tolerance, rtol, max_periods)
     config = {
         "sweep": "engine",
         "parameters": parameters.to_json(),
         "mounts": types,
         "rpm": rpm.tolist(),
         "method": method,
+        "settings": repr(settings),
     }
     store = PointStore(folder, config, resume) if method == "time" else None
     with _progress_runner("engine sweep", quiet) as progress:
         result = engine_sweep(
-            parameters.model, rpm, mount_types=types, method=method, workers=workers, store=store,  # type: ignore[arg-type]
-            progress=progress, parameters_json=parameters.to_json(),
+            parameters.model, rpm, mount_types=types, method=method, settings=settings,  # type: ignore[arg-type]
+            workers=workers, store=store, progress=progress, parameters_json=parameters.to_json(),
         )  # fmt: skip
     result.attrs["parameters_origin"] = parameters.origin
     for path in _write_sweep(result, folder, engine_figures(result)):
         if not quiet:
             click.echo(f"wrote {path}")
     _report_failures(result)
+
+
+@main.command("reproduce")
+@click.option(
+    "--out", "out", required=True, metavar="DIR", help="Folder for report.html, sweep.nc, sweep.csv and figures."
+)
+@click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper.")
+@click.option("--points", default=30, show_default=True, type=int, help="Road frequencies (log-spaced, 0.5-30 Hz).")
+@click.option("--resume", is_flag=True, help="Complete an interrupted run in DIR without recomputing its sweep points.")
+@click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
+@click.option("--quiet", is_flag=True, help="No progress bar.")
+@_guard
+def reproduce_command(
+    out: str, vehicle: str | None, points: int, resume: bool, workers: int | None, quiet: bool
+) -> None:
+    """The paper's study on the default vehicle, with a self-contained HTML report.
+
+    Table 1 beside the computed modes; road sweeps hydraulic against rubber (Figs. 5-10); time
+    responses at 3000 rpm with the 5 mm road and their FFT spectra; the paper's three findings
+    decided from the computed numbers.
+    """
+    from enginemount.analyses import modes as modal
+    from enginemount.analyses import reproduce
+    from enginemount.params import loading
+    from enginemount.report.html import render
+    from enginemount.results.io import atomic_path, save_figure, write_csv, write_netcdf
+
+    if points < 4:
+        raise InputError(f"--points = {points}: must be >= 4")
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers = {workers}: must be >= 1")
+    parameters = loading.load_vehicle(vehicle)
+    folder = _sweep_folder(out)
+    with _progress_runner("road sweeps", quiet) as progress:
+        study = reproduce.run(parameters, folder, points=points, resume=resume, workers=workers, progress=progress)
+    figures = reproduce.figures(study)
+    written = _write_sweep(study.sweep, folder, {k: v for k, v in figures.items() if k.startswith(("fig", "sweep"))})
+    written.append(str(write_netcdf(study.linear, folder / "sweep_linear.nc")))
+    for kind, data in study.time.items():
+        written.append(str(write_netcdf(data, folder / f"time_{kind}.nc")))
+    for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear"):
+        written.append(str(save_figure(figures[name], folder / f"{name}.png")))
+    for kind, found in study.modes.items():
+        written.append(str(write_csv(folder / f"modes_{kind}.csv", list(modal.COLUMNS), [m.row() for m in found])))
+    with atomic_path(folder / "report.html") as temporary:
+        temporary.write_text(render(study, figures))
+    written.append(str(folder / "report.html"))
+    if not quiet:
+        for path in written:
+            click.echo(f"wrote {path}")
+        for finding in study.findings:
+            verdict = "not decided" if finding.met is None else ("met" if finding.met else "NOT met")
+            ratios = ", ".join(f"{k} {v:.3f}" for k, v in finding.ratios.items())
+            click.echo(f"finding {finding.number}: {verdict}: {finding.statement} (R: {ratios})")
+    _report_failures(study.sweep)
 
 
 def _print_rows(columns: list[str], rows: list[dict[str, Any]], name: str, origin: str) -> None:

@@ -38,8 +38,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent or ".")
     os.close(handle)
     temp_path = Path(temporary)
+    umask = os.umask(0)
+    os.umask(umask)
     try:
         yield temp_path
+        os.chmod(temp_path, 0o666 & ~umask)  # mkstemp makes 0600; give the file normal permissions
         os.replace(temp_path, target)
     finally:
         if temp_path.exists():

@@ -1,0 +1,166 @@
+"""The paper's whole study on one vehicle, in one call (``enginemount reproduce``).
+
+1. Natural frequencies and modes, the paper's Table 1 beside the computed engine modes.
+2. Road sweeps, hydraulic against rubber (the paper's Figs. 5-10), nonlinear (time) method,
+   and the linearised model for reference.
+3. Time responses at 3000 rpm with the 5 mm, 2 Hz road, both mount types.
+4. FFT spectra of those responses (over the last whole road periods).
+5. The three findings decided from the computed numbers (:mod:`enginemount.analyses.findings`).
+
+Everything is written into one folder; the HTML report (:mod:`enginemount.report.html`)
+embeds the figures and opens offline.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from enginemount.analyses import findings as paper_findings
+from enginemount.analyses import modes as modal
+from enginemount.analyses.frequency_response import road_sweep
+from enginemount.analyses.time_response import simulate
+from enginemount.components.road import SineRoad
+from enginemount.model.vehicle import build_model
+from enginemount.params.loading import ParameterSet
+from enginemount.results.store import PointStore
+
+ENGINE_SPEED_RPM = 3000.0
+ROAD_AMPLITUDE = 5e-3
+ROAD_FREQUENCY = 2.0
+DURATION = 5.0
+
+
+@dataclass
+class Study:
+    """Everything ``reproduce`` computed."""
+
+    parameters: ParameterSet
+    modes: dict[str, list[modal.Mode]]
+    sweep: xr.Dataset
+    linear: xr.Dataset
+    time: dict[str, xr.Dataset]
+    findings: list[paper_findings.Finding]
+    engine_band_hz: tuple[float, float]
+    figures: dict[str, Any]
+
+
+def run(
+    parameters: ParameterSet,
+    folder: Path,
+    *,
+    points: int = 30,
+    freq_min: float = 0.5,
+    freq_max: float = 30.0,
+    resume: bool = False,
+    workers: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Study:
+    """Compute the study (the caller writes the files)."""
+    vehicle = parameters.model
+    found = {kind: modal.all_modes(build_model(vehicle, kind)) for kind in ("hydraulic", "rubber")}  # type: ignore[arg-type]
+    engine = modal.engine_modes([m for m in found["hydraulic"] if m.kind == "undamped"])
+    band = (engine[0].frequency / (2 * math.pi), engine[-1].frequency / (2 * math.pi))
+    frequencies = np.geomspace(freq_min, freq_max, points)
+    config = {"study": "reproduce", "parameters": parameters.to_json(), "frequencies": frequencies.tolist()}
+    store = PointStore(folder, config, resume)
+    sweep = road_sweep(
+        vehicle, frequencies, amplitude=ROAD_AMPLITUDE, method="time", workers=workers, store=store,  # type: ignore[arg-type]
+        progress=progress, parameters_json=parameters.to_json(),
+    )  # fmt: skip
+    linear = road_sweep(vehicle, frequencies, amplitude=ROAD_AMPLITUDE, method="linear")  # type: ignore[arg-type]
+    speed = ENGINE_SPEED_RPM * math.pi / 30.0
+    road = SineRoad(amplitude=ROAD_AMPLITUDE, frequency=ROAD_FREQUENCY)
+    time = {
+        kind: simulate(
+            vehicle,
+            duration=DURATION,
+            mounts=kind,
+            engine_speed=speed,
+            road_input=road,  # type: ignore[arg-type]
+            parameters_json=parameters.to_json(),
+        )
+        for kind in ("hydraulic", "rubber")
+    }
+    decided = paper_findings.decide(sweep, band)
+    return Study(parameters, found, sweep, linear, time, decided, band, {})
+
+
+def spectra(time: dict[str, xr.Dataset], quantity: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """One-sided amplitude spectrum of a time response over its last whole road periods.
+
+    The window starts after the first second (transient) and spans a whole number of road
+    periods (and of crank revolutions at 3000 rpm), so the road and engine lines fall on bins.
+    """
+    out = {}
+    frequency = np.zeros(0)
+    for kind, data in time.items():
+        t = data["time"].values
+        dt = t[1] - t[0]
+        start = round(1.0 / dt)
+        per_period = round(1.0 / (ROAD_FREQUENCY * dt))
+        n = ((len(t) - start) // per_period) * per_period
+        if quantity in data["dof"].values:
+            signal = data["displacement"].sel(dof=quantity).values[start : start + n]
+        else:
+            signal = data[quantity].values[start : start + n]
+        amplitude = np.abs(np.fft.rfft(signal - signal.mean())) * 2.0 / n
+        frequency = np.fft.rfftfreq(n, dt)
+        out[kind] = amplitude
+    return frequency, out
+
+
+def figures(study: Study) -> dict[str, Any]:
+    """All figures of the study, by file stem."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from enginemount.plots.sweep import road_figures
+    from enginemount.plots.time_response import plot_time_response
+
+    result = road_figures(study.sweep)
+    for kind, data in study.time.items():
+        result[f"time_{kind}"] = plot_time_response(data)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 7))
+    for axis, (quantity, scale, unit) in zip(
+        axes, (("engine_z", 1e3, "mm"), ("transmitted_force_z", 1.0, "N")), strict=True
+    ):
+        frequency, amplitudes = spectra(study.time, quantity)
+        peak = max(float(np.max(a)) for a in amplitudes.values()) * scale
+        for kind, amplitude in amplitudes.items():
+            axis.semilogy(frequency, scale * amplitude, label=f"{kind} mounts", lw=0.9)
+        axis.set_xlim(0, 220)
+        axis.set_ylim(peak * 1e-7, peak * 3)
+        axis.set_xlabel("frequency [Hz]")
+        axis.set_ylabel(f"{quantity} amplitude [{unit}]")
+        axis.grid(True, which="both", alpha=0.3)
+        axis.legend(fontsize=8)
+    axes[0].set_title(
+        f"FFT of the time responses: {ENGINE_SPEED_RPM:g} rpm (orders at 50, 100, 150, 200 Hz), "
+        f"{1e3 * ROAD_AMPLITUDE:g} mm road at {ROAD_FREQUENCY:g} Hz"
+    )
+    fig.tight_layout()
+    result["spectra"] = fig
+    # nonlinear against linearised sweep, hydraulic
+    fig2, axis = plt.subplots(figsize=(7, 4))
+    f = study.sweep["frequency"].values
+    for data, style, label in ((study.sweep, "-o", "time (nonlinear)"), (study.linear, "--", "linearised")):
+        for kind, color in (("hydraulic", "C0"), ("rubber", "C3")):
+            axis.loglog(f, 1e3 * data["engine_z"].sel(mount_type=kind, harmonic=1.0).values, style, color=color,
+                        ms=3, label=f"{kind}, {label}")  # fmt: skip
+    axis.set_xlabel("road frequency [Hz]")
+    axis.set_ylabel("engine_z amplitude [mm]")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=7)
+    axis.set_title("engine_z: nonlinear (time) against linearised sweep")
+    fig2.tight_layout()
+    result["nonlinear_vs_linear"] = fig2
+    return result

@@ -1,0 +1,146 @@
+"""Sweeps and the paper's study from the command line: files, resume after a kill, failures."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from click.testing import CliRunner
+
+from enginemount.analyses.findings import decide
+from enginemount.cli import main
+
+CSV_COLUMNS = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit"]
+
+
+def _run(*args: str) -> tuple[int, str, str]:
+    result = CliRunner().invoke(main, list(args))
+    return result.exit_code, result.stdout, result.stderr
+
+
+def test_sweep_road_writes_files(tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    code, _, stderr = _run("sweep", "road", "--points", "4", "--freq-max", "12", "--out", str(out), "--quiet")
+    assert code == 0, stderr
+    data = xr.open_dataset(out / "sweep.nc")
+    assert set(data.sizes) >= {"mount_type", "frequency", "harmonic"}
+    assert list(data["mount_type"].values) == ["hydraulic", "rubber"]
+    assert data["engine_z"].attrs["units"] == "m"
+    assert data["transmitted_force_z"].attrs["units"] == "N"
+    with (out / "sweep.csv").open() as handle:
+        reader = csv.DictReader(handle)
+        rows = list(reader)
+        assert reader.fieldnames == CSV_COLUMNS
+    quantities = {r["quantity"] for r in rows}
+    assert {"engine_z", "wheel_rr", "transmitted_force_z", "force_right_x", "force_left_z"} <= quantities
+    assert len(rows) == 2 * 4 * (13 + 1 + 9)
+    for number in range(5, 11):
+        assert list(out.glob(f"fig{number:02d}_*.png"))
+
+
+def test_sweep_linear_and_engine(tmp_path: Path) -> None:
+    code, _, stderr = _run("sweep", "road", "--method", "linear", "--points", "50", "--out", str(tmp_path / "l"))
+    assert code == 0, stderr
+    code, _, stderr = _run(
+        "sweep", "engine", "--rpm-min", "1000", "--rpm-max", "3000", "--points", "2", "--mounts", "rubber",
+        "--out", str(tmp_path / "e"), "--quiet",
+    )  # fmt: skip
+    assert code == 0, stderr
+    data = xr.open_dataset(tmp_path / "e" / "sweep.nc")
+    assert list(data["order"].values) == [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0]
+    with (tmp_path / "e" / "sweep.csv").open() as handle:
+        assert csv.DictReader(handle).fieldnames == [
+            "mount_type",
+            "engine_speed_rpm",
+            "order",
+            "quantity",
+            "amplitude",
+            "unit",
+        ]
+
+
+def test_failed_points_are_kept_missing_and_reported(tmp_path: Path) -> None:
+    out = tmp_path / "f"
+    code, _, stderr = _run(
+        "sweep", "road", "--mounts", "hydraulic", "--points", "2", "--freq-min", "8", "--freq-max", "20",
+        "--max-periods", "3", "--tolerance", "1e-9", "--out", str(out), "--quiet",
+    )  # fmt: skip
+    assert code == 3
+    assert "hydraulic, frequency 8" in stderr and "hydraulic, frequency 20" in stderr
+    data = xr.open_dataset(out / "sweep.nc")
+    assert np.isnan(data["engine_z"].values).all()
+
+
+def test_bad_sweep_input(tmp_path: Path) -> None:
+    for args, fragment in (
+        (["--mounts", "hydraulic,steel"], "each must be hydraulic or rubber"),
+        (["--freq-min", "10", "--freq-max", "1"], "--freq-max"),
+        (["--amplitude", "5 s"], "--amplitude"),
+        (["--resume"], "nothing to resume"),
+    ):
+        code, _, stderr = _run("sweep", "road", *args, "--points", "3", "--out", str(tmp_path / "x"))
+        assert code == 2, args
+        assert fragment in stderr, (args, stderr)
+
+
+def test_kill_then_resume_gives_identical_results(tmp_path: Path) -> None:
+    exe = shutil.which("enginemount")
+    assert exe
+    args = ["sweep", "road", "--mounts", "hydraulic,rubber", "--points", "16", "--workers", "1", "--quiet"]
+    reference = tmp_path / "reference"
+    subprocess.run([exe, *args, "--out", str(reference)], check=True, capture_output=True)
+    interrupted = tmp_path / "interrupted"
+    process = subprocess.Popen([exe, *args, "--out", str(interrupted)], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    store = interrupted / "points.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if store.exists() and len(store.read_text().splitlines()) >= 6:
+            break
+        time.sleep(0.05)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    done_before = len(store.read_text().splitlines()) - 1
+    assert 5 <= done_before < 32, "the kill must land half-way"
+    assert not (interrupted / "sweep.nc").exists()
+    code, _, stderr = _run(*args, "--out", str(interrupted), "--resume")
+    assert code == 0, stderr
+    lines = store.read_text().splitlines()
+    assert len(lines) == 1 + 32  # every point once: nothing recomputed twice
+    keys = [tuple(json.loads(line)["key"]) for line in lines[1:]]
+    assert len(set(keys)) == 32
+    assert (interrupted / "sweep.csv").read_text() == (reference / "sweep.csv").read_text()
+    a = xr.open_dataset(interrupted / "sweep.nc")
+    b = xr.open_dataset(reference / "sweep.nc")
+    np.testing.assert_array_equal(a["engine_z"].values, b["engine_z"].values)
+
+
+def test_reproduce_writes_the_study(tmp_path: Path) -> None:
+    out = tmp_path / "study"
+    code, _, stderr = _run("reproduce", "--out", str(out), "--points", "8", "--quiet")
+    assert code == 0, stderr
+    for name in ("report.html", "sweep.nc", "sweep.csv", "fig05_engine_z.png", "fig10_transmitted_force_z.png",
+                 "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv"):  # fmt: skip
+        assert (out / name).exists(), name
+    report = (out / "report.html").read_text()
+    assert "data:image/png;base64," in report
+    assert "src='http" not in report and 'src="http' not in report  # opens offline
+    assert "Table 1" in report and "paper [rad/s]" in report
+    assert "mounts.right.hydraulic.track_inertia" in report  # the full parameter set
+    # the verdicts in the report are those of the computed sweep
+    sweep = xr.open_dataset(out / "sweep.nc")
+    import re
+
+    band = re.search(r"Engine-mode band: ([0-9.]+)-([0-9.]+) Hz", report)
+    assert band
+    for finding in decide(sweep, (float(band.group(1)), float(band.group(2)))):
+        verdict = "not decided" if finding.met is None else ("met" if finding.met else "not met")
+        css = "met" if finding.met else "notmet"
+        cell = f"<td>{finding.number}</td><td class='l'>{finding.statement}</td><td class='{css}'>{verdict}</td>"
+        assert cell in report
