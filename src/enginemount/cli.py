@@ -913,6 +913,7 @@ def reproduce_command(
     with _progress_runner("road sweeps", quiet) as progress:
         study = reproduce.run(parameters, folder, points=points, resume=resume, workers=workers, progress=progress)
     figures = reproduce.figures(study)
+    report = render(study, figures)
     written = _write_sweep(study.sweep, folder, {k: v for k, v in figures.items() if k.startswith(("fig", "sweep"))})
     written.append(str(write_netcdf(study.linear, folder / "sweep_linear.nc")))
     for kind, data in study.time.items():
@@ -922,7 +923,7 @@ def reproduce_command(
     for kind, found in study.modes.items():
         written.append(str(write_csv(folder / f"modes_{kind}.csv", list(modal.COLUMNS), [m.row() for m in found])))
     with atomic_path(folder / "report.html") as temporary:
-        temporary.write_text(render(study, figures))
+        temporary.write_text(report)
     written.append(str(folder / "report.html"))
     if not quiet:
         for path in written:

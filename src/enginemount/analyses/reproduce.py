@@ -118,10 +118,7 @@ def spectra(time: dict[str, xr.Dataset], quantity: str) -> tuple[np.ndarray, dic
 
 def figures(study: Study) -> dict[str, Any]:
     """All figures of the study, by file stem."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     from enginemount.plots.sweep import road_figures
     from enginemount.plots.time_response import plot_time_response
@@ -129,7 +126,8 @@ def figures(study: Study) -> dict[str, Any]:
     result = road_figures(study.sweep)
     for kind, data in study.time.items():
         result[f"time_{kind}"] = plot_time_response(data)
-    fig, axes = plt.subplots(2, 1, figsize=(8, 7))
+    fig = Figure(figsize=(8, 7))
+    axes = fig.subplots(2, 1)
     for axis, (quantity, scale, unit) in zip(
         axes, (("engine_z", 1e3, "mm"), ("transmitted_force_z", 1.0, "N")), strict=True
     ):
@@ -150,7 +148,8 @@ def figures(study: Study) -> dict[str, Any]:
     fig.tight_layout()
     result["spectra"] = fig
     # nonlinear against linearised sweep, hydraulic
-    fig2, axis = plt.subplots(figsize=(7, 4))
+    fig2 = Figure(figsize=(7, 4))
+    axis = fig2.subplots()
     f = study.sweep["frequency"].values
     for data, style, label in ((study.sweep, "-o", "time (nonlinear)"), (study.linear, "--", "linearised")):
         for kind, color in (("hydraulic", "C0"), ("rubber", "C3")):

@@ -17,16 +17,15 @@ def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) ->
     several forcing periods (subharmonic) are crossed. Returns the matplotlib Figure.
     """
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     f = result["frequency"].values
     order = np.argsort(f)
     if log_frequency is None:
         log_frequency = f.max() / f.min() > 20
-    fig, (ax_k, ax_a) = plt.subplots(2, 1, sharex=True, figsize=(7.5, 7.0))
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig = Figure(figsize=(7.5, 7.0))
+    ax_k, ax_a = fig.subplots(2, 1, sharex=True)
+    colors = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, amplitude in enumerate(result["amplitude"].values):
         color = colors[i % len(colors)]
         for b in range(result.sizes["branch"]):

@@ -25,14 +25,12 @@ def _axes_label(result: Any, quantity: str) -> tuple[float, str]:
 
 def plot_road_figure(result: Any, quantity: str, title: str = "", axis: Any = None) -> Any:
     """Amplitude of ``quantity`` (first harmonic) against road frequency, per mount type."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     fig = None
     if axis is None:
-        fig, axis = plt.subplots(figsize=(6.4, 4.0))
+        fig = Figure(figsize=(6.4, 4.0))
+        axis = fig.subplots()
     factor, unit = _axes_label(result, quantity)
     f = result["frequency"].values
     styles = {"hydraulic": ("C0", "-o"), "rubber": ("C3", "--s")}
@@ -53,17 +51,15 @@ def plot_road_figure(result: Any, quantity: str, title: str = "", axis: Any = No
 
 def road_figures(result: Any) -> dict[str, Any]:
     """One figure per paper figure (Figs. 5-10) and an overview of all six."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     figures = {}
     for number, quantity, paper in PAPER_FIGURES:
         figures[f"fig{number:02d}_{quantity}"] = plot_road_figure(
             result, quantity, f"{quantity} ({paper}; paper Fig. {number})"
         )
-    overview, axes = plt.subplots(3, 2, figsize=(11, 11))
+    overview = Figure(figsize=(11, 11))
+    axes = overview.subplots(3, 2)
     for axis, (number, quantity, paper) in zip(axes.ravel(), PAPER_FIGURES, strict=True):
         plot_road_figure(result, quantity, f"Fig. {number}: {quantity} ({paper})", axis=axis)
     amplitude = 1e3 * result.attrs.get("road_amplitude_m", np.nan)
@@ -77,10 +73,7 @@ def road_figures(result: Any) -> dict[str, Any]:
 
 def engine_figures(result: Any) -> dict[str, Any]:
     """Amplitude per engine order against engine speed for the engine DOFs and the force."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     quantities = (
         "engine_x",
@@ -92,7 +85,8 @@ def engine_figures(result: Any) -> dict[str, Any]:
         "body_z",
         "transmitted_force_z",
     )
-    fig, axes = plt.subplots(4, 2, figsize=(11, 13))
+    fig = Figure(figsize=(11, 13))
+    axes = fig.subplots(4, 2)
     rpm = result["engine_speed"].values
     for axis, quantity in zip(axes.ravel(), quantities, strict=True):
         factor, unit = _axes_label(result, quantity)

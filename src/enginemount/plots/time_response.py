@@ -10,14 +10,12 @@ PAPER_AXIS = {"x": "paper y", "y": "paper z", "z": "paper x"}
 
 def plot_time_response(result: Any) -> Any:
     """Plot engine translations and rotations, body motions and mount forces against time."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     t = result["time"].values
     d = result["displacement"]
-    fig, axes = plt.subplots(4, 1, sharex=True, figsize=(8.5, 10.0))
+    fig = Figure(figsize=(8.5, 10.0))
+    axes = fig.subplots(4, 1, sharex=True)
     for name in ("engine_x", "engine_y", "engine_z"):
         axes[0].plot(t, 1e3 * d.sel(dof=name), label=f"{name} ({PAPER_AXIS[name[-1]]})")
     axes[0].set_ylabel("engine translation [mm]")
