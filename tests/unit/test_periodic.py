@@ -43,9 +43,10 @@ def _response(zeta: float, ratio: float, settings: SteadyStateSettings):
     )
 
 
+@pytest.mark.parametrize("extrapolate", [False, True])
 @pytest.mark.parametrize(("zeta", "ratio"), [(0.05, 0.7), (0.02, 1.0), (0.1, 2.5)])
-def test_steady_state_matches_exact_receptance(zeta: float, ratio: float) -> None:
-    settings = SteadyStateSettings()
+def test_steady_state_matches_exact_receptance(zeta: float, ratio: float, extrapolate: bool) -> None:
+    settings = SteadyStateSettings(extrapolate=extrapolate)
     r = _response(zeta, ratio, settings)
     assert r.converged and r.status == 0
     h = r.harmonics(2)
@@ -53,9 +54,13 @@ def test_steady_state_matches_exact_receptance(zeta: float, ratio: float) -> Non
     exact = 1.0 / (1 - ratio**2 + 2j * zeta * ratio)
     # remaining change below tolerance 1e-5; integration error ~ rtol per period
     assert abs(transfer - exact) / abs(exact) < 1e-4
-    # a lightly damped system needs more periods: the decay is exp(-zeta w0 t)
+    # without extrapolation a lightly damped system needs more periods: the free response
+    # decays as exp(-zeta w0 t), and the criterion waits for it
     expected_periods = math.log(1e-5) / (-zeta * 2 * math.pi * ratio**-1)
-    assert r.periods > 0.5 * expected_periods
+    if not extrapolate:
+        assert r.periods > 0.5 * expected_periods
+    else:
+        assert r.periods <= _response(zeta, ratio, SteadyStateSettings(extrapolate=False)).periods
     # a linear system has no second harmonic
     assert abs(h[1, 1]) < 1e-4 * abs(h[1, 0])
 

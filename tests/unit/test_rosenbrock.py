@@ -36,23 +36,25 @@ def _exact(a: np.ndarray, b: np.ndarray, omega: float, y0: np.ndarray, t: np.nda
     return np.array([scipy.linalg.expm(a * s) @ (y0 - yp(0.0)) + yp(s) for s in t])
 
 
-def _run(a, b, omega, y0, t, rtol, scale=None):
+def _run(a, b, omega, y0, t, rtol, scale=None, n_kinematic=0):
     n = a.shape[0]
     p = np.concatenate([a.ravel(), b, [omega]])
     y_out = np.empty((t.size, n))
     stats = np.zeros(rb.N_STATS)
     scale = np.ones(n) if scale is None else scale
-    status = rb.integrate(linear_rhs, linear_jac, y0, t, p, scale, rtol, rtol, 1.0, 10**6, y_out, stats)
+    status = rb.integrate(linear_rhs, linear_jac, y0, t, p, scale, rtol, rtol, 1.0, 10**6, y_out, stats, n_kinematic)
     return status, y_out, stats
 
 
+@pytest.mark.parametrize("n_kinematic", [0, 1])
 @pytest.mark.parametrize("rtol", [1e-5, 1e-7, 1e-9])
-def test_forced_oscillator_error_scales_with_tolerance(rtol: float) -> None:
+def test_forced_oscillator_error_scales_with_tolerance(rtol: float, n_kinematic: int) -> None:
+    """Also with the first equation declared kinematic (dx/dt = v): the reduced solve."""
     a = np.array([[0.0, 1.0], [-40.0, -0.4]])
     b = np.array([0.0, 3.0])
     t = np.linspace(0.0, 5.0, 26)
     y0 = np.array([1.0, 0.0])
-    status, y, _ = _run(a, b, 7.0, y0, t, rtol)
+    status, y, _ = _run(a, b, 7.0, y0, t, rtol, np.array([1.0, 6.0]), n_kinematic)
     assert status == rb.SUCCESS
     error = np.abs(y - _exact(a, b, 7.0, y0, t)).max() / np.abs(y).max()
     # global error of an adaptive order-4 method stays within a small multiple of rtol
@@ -118,7 +120,7 @@ def test_non_finite_rhs_reports_failure() -> None:
     stats = np.zeros(rb.N_STATS)
     t = np.array([0.0, 0.25, 1.0])
     status = rb.integrate(
-        nan_after_half, nan_jac, np.ones(1), t, np.zeros(1), np.ones(1), 1e-6, 1e-6, 1.0, 10**4, y_out, stats
+        nan_after_half, nan_jac, np.ones(1), t, np.zeros(1), np.ones(1), 1e-6, 1e-6, 1.0, 10**4, y_out, stats, 0
     )
     assert status != rb.SUCCESS
     assert y_out[1, 0] == pytest.approx(np.exp(-0.25), rel=1e-5)

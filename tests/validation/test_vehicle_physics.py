@@ -50,7 +50,8 @@ def test_energy_is_conserved_without_damping() -> None:
     out = np.empty((t.size, model.index.n_states))
     stats = np.zeros(rb.N_STATS)
     rtol = 1e-9
-    status = rb.integrate(vm.rhs, vm.jac, y0, t, p, vm.state_scales(model), rtol, rtol * 1e-2, 0.01, 10**7, out, stats)
+    scale = vm.state_scales(model)
+    status = rb.integrate(vm.rhs, vm.jac, y0, t, p, scale, rtol, rtol * 1e-2, 0.01, 10**7, out, stats, vm.N_DOF)
     assert status == rb.SUCCESS
     q, v = out[:, :13], out[:, 13:26]
     energy = 0.5 * np.einsum("ti,ij,tj->t", v, model.mass, v) + 0.5 * np.einsum("ti,ij,tj->t", q, model.stiffness, q)

@@ -49,7 +49,7 @@ MOUNT_TYPES = ("hydraulic", "rubber")
 
 
 def _default_steady_state() -> SteadyStateSettings:
-    return SteadyStateSettings(rtol=1e-6, atol=1e-8, tolerance=1e-4, samples_per_period=64)
+    return SteadyStateSettings(rtol=1e-4, atol=1e-6, tolerance=1e-4, samples_per_period=64)
 
 
 @dataclass(frozen=True)
@@ -57,9 +57,10 @@ class SweepSettings:
     """Numerical settings of a time-domain sweep (documented defaults, not physics).
 
     The default steady-state tolerance (1e-4 estimated remaining change) and integrator
-    tolerance (rtol 1e-6) keep each amplitude within 0.1% of a run 100 times stricter
-    (``tests/validation/test_sweep_verification.py``); 64 samples per period resolve the
-    first three harmonics exactly.
+    tolerance (rtol 1e-4; RODAS4's error estimate is conservative: at 5 and 20 Hz the first
+    harmonic moved by 2e-6 against rtol 1e-8) keep each amplitude within 0.2% of a run 100
+    times stricter in both (``tests/validation/test_sweep_verification.py``); 64 samples per
+    period resolve the first three harmonics exactly.
     """
 
     steady_state: SteadyStateSettings = field(default_factory=_default_steady_state)
@@ -142,7 +143,7 @@ def _road_time_point(
     scale = vm.state_scales(model, displacement=max(sweep.amplitude, 1e-5), speed=max(sweep.amplitude, 1e-5) * omega)
     response = run_steady_state(
         vm.rhs, vm.jac, vm.output, p, np.zeros(model.index.n_states), 1.0 / frequency, len(names), scale,
-        settings.steady_state,
+        settings.steady_state, n_kinematic=vm.N_DOF,
     )  # fmt: skip
     return _record(response, names, len(ROAD_HARMONICS))
 
@@ -411,7 +412,7 @@ def _engine_time_point(model: vm.VehicleModel, speed: float, settings: SweepSett
     scale = vm.state_scales(model, displacement=1e-4, speed=1e-4 * speed)
     response = run_steady_state(
         vm.rhs, vm.jac, vm.output, p, np.zeros(model.index.n_states), 2 * math.pi / speed, len(names), scale,
-        settings.steady_state,
+        settings.steady_state, n_kinematic=vm.N_DOF,
     )  # fmt: skip
     return _record(response, names, 4)
 

@@ -100,6 +100,7 @@ def simulate(
         5_000_000,
         states,
         stats,
+        vm.N_DOF,
     )
     if status != rb.SUCCESS:
         reached = times[np.isfinite(states[:, 0])][-1]

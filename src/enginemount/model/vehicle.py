@@ -69,7 +69,7 @@ CORNER_NAMES = ("fl", "fr", "rl", "rr")
 
 # Header of the packed parameter vector: positions of its blocks (stored as floats).
 (
-    H_N_HEM, H_MK, H_MC, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
+    H_N_HEM, H_MK, H_UNUSED, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
     H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES, H_N_MOUNTS, H_OUT_MOUNTS, H_ROAD_SINE,
 ) = range(16)  # fmt: skip
 HEADER = 16
@@ -348,8 +348,8 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     hydraulic = model.hydraulic_mounts
     header[H_N_HEM] = len(hydraulic)
     header[H_N_STATES] = model.index.n_states
-    add(H_MK, minv @ model.stiffness)
-    add(H_MC, minv @ model.damping)
+    # -[M^-1 K, M^-1 C] (13 x 26): the accelerations of the linear elements are this times y[0:26]
+    add(H_MK, -np.hstack([minv @ model.stiffness, minv @ model.damping]))
     mount_blocks = []
     for m in hydraulic:
         a = m.axial
@@ -367,7 +367,7 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     table = inputs.road
     header[H_ROAD_MODE] = ROAD_NONE
     add(H_ROAD_TABLE, np.zeros(3))
-    add(H_ROAD_SINE, np.zeros(6))
+    add(H_ROAD_SINE, np.zeros(6 + 2 * N_DOF))
     if isinstance(table, road.RoadTable):
         header[H_ROAD_MODE] = ROAD_TABLE
         n = table.displacement.shape[0]
@@ -377,7 +377,13 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         )
     elif isinstance(table, SineInput):
         header[H_ROAD_MODE] = ROAD_SINE
-        add(H_ROAD_SINE, np.array([table.amplitude, 2 * math.pi * table.frequency, *table.phases]))
+        # z_j = A sin(w t + phi_j): the tire forces are F_s sin(w t) + F_c cos(w t)
+        omega = 2 * math.pi * table.frequency
+        phases = np.array(table.phases)
+        a = table.amplitude
+        f_sin = a * (gz @ np.cos(phases) - omega * gv @ np.sin(phases))
+        f_cos = a * (gz @ np.sin(phases) + omega * gv @ np.cos(phases))
+        add(H_ROAD_SINE, np.concatenate([[a, omega], phases, f_sin, f_cos]))
     add(H_ENGINE_GAIN, minv[:, 0:6])
     header[H_ENGINE_ON] = 0.0 if inputs.engine_speed is None else 1.0
     header[H_OMEGA] = 0.0 if inputs.engine_speed is None else float(inputs.engine_speed)
@@ -406,14 +412,11 @@ def _road_terms(t: float, p: np.ndarray, acc: np.ndarray, o: int) -> None:
     gv = int(p[H_ROAD_GV])
     if p[H_ROAD_MODE] == ROAD_SINE:
         sine = int(p[H_ROAD_SINE])
-        amplitude = p[sine]
         omega = p[sine + 1]
-        for j in range(4):
-            phase = omega * t + p[sine + 2 + j]
-            z = amplitude * math.sin(phase)
-            zd = amplitude * omega * math.cos(phase)
-            for i in range(N_DOF):
-                acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
+        sin_t = math.sin(omega * t)
+        cos_t = math.cos(omega * t)
+        for i in range(N_DOF):
+            acc[o + i] += p[sine + 6 + i] * sin_t + p[sine + 6 + N_DOF + i] * cos_t
         return
     table = int(p[H_ROAD_TABLE])
     t0 = p[table]
@@ -427,16 +430,21 @@ def _road_terms(t: float, p: np.ndarray, acc: np.ndarray, o: int) -> None:
             acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
 
 
-@njit(RHS_SIGNATURE, cache=True)
+# Reassociation lets LLVM vectorise the dot products; no NaN/Inf assumptions are made (the
+# integrator relies on seeing non-finite values to reject a step).
+FAST = {"reassoc", "contract"}
+
+
+@njit(RHS_SIGNATURE, cache=True, fastmath=FAST)
 def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
     """d/dt of the full state (see the module docstring); allocation-free on the road path."""
     mk = int(p[H_MK])
-    mc = int(p[H_MC])
     for i in range(N_DOF):
         dydt[i] = y[N_DOF + i]
         s = 0.0
-        for j in range(N_DOF):
-            s -= p[mk + N_DOF * i + j] * y[j] + p[mc + N_DOF * i + j] * y[N_DOF + j]
+        row = mk + 2 * N_DOF * i
+        for j in range(2 * N_DOF):
+            s += p[row + j] * y[j]
         dydt[N_DOF + i] = s
     n_hem = int(p[H_N_HEM])
     base = int(p[H_MOUNTS])
@@ -472,12 +480,10 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
         for j in range(n):
             jacobian[i, j] = 0.0
     mk = int(p[H_MK])
-    mc = int(p[H_MC])
     for i in range(N_DOF):
         jacobian[i, N_DOF + i] = 1.0
-        for j in range(N_DOF):
-            jacobian[N_DOF + i, j] = -p[mk + N_DOF * i + j]
-            jacobian[N_DOF + i, N_DOF + j] = -p[mc + N_DOF * i + j]
+        for j in range(2 * N_DOF):
+            jacobian[N_DOF + i, j] = p[mk + 2 * N_DOF * i + j]
     n_hem = int(p[H_N_HEM])
     base = int(p[H_MOUNTS])
     grad = np.empty(hem.N_STATES)

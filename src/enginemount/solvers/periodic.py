@@ -51,7 +51,7 @@ _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
 STEADY_STATE_SIGNATURE = types.int64(
     rb.RhsType, rb.JacType, rb.RhsType, _A1, _A1, _F64, _F64, _I64, _I64, _A1, _F64, _F64, _F64,
-    _I64, _I64, _I64, _A2, _A2, _A1, _A1, _A1,
+    _I64, _I64, _I64, _A2, _A2, _A1, _A1, _A1, _I64, _I64,
 )  # fmt: skip
 
 
@@ -78,8 +78,12 @@ def steady_state(
     y_final: np.ndarray,
     info: np.ndarray,
     stats: np.ndarray,
+    n_kinematic: int,
+    extrapolate: int,
 ) -> int:
     """Integrate period by period until periodic; see the module docstring.
+
+    ``n_kinematic``: leading kinematic equations (see :func:`enginemount.solvers.rosenbrock.make_workspace`).
 
     ``samples`` and ``states`` have ``MAX_MULTIPLE * n_samples`` rows. On return with a
     window of ``m = info[INFO_WINDOW]`` forcing periods (a whole number of response periods
@@ -88,6 +92,7 @@ def steady_state(
     (``t_last = t0 + (info[INFO_PERIODS] - m) * period``), and ``y_final`` the state at the end.
     """
     n = y0.shape[0]
+    work = rb.make_workspace(scale, n_kinematic)
     z = np.empty(n)
     for i in range(n):
         z[i] = y0[i] / scale[i]
@@ -112,7 +117,10 @@ def steady_state(
     info[INFO_CONVERGED] = 0.0
     info[INFO_MULTIPLE] = 1.0
     info[INFO_WINDOW] = 1.0
+    start = 0  # first period of the current run of comparable periods (reset by a jump)
+    last_jump = -10
     for k in range(max_periods):
+        age_k = k - start
         t_start = t0 + k * period
         slot = k % MAX_MULTIPLE
         for i in range(n):
@@ -135,7 +143,9 @@ def steady_state(
                 re[o] += out[o] * c
                 im[o] -= out[o] * s
             t_next = t_start + (j + 1) * dt
-            status = rb.advance(rhs, jac, t, z, t_next, p, scale, rtol, atol, h_max, max_steps_per_period, stats)
+            status = rb.advance(
+                rhs, jac, t, z, t_next, p, scale, rtol, atol, h_max, max_steps_per_period, stats, work, n_kinematic
+            )
             if status != rb.SUCCESS:
                 info[INFO_PERIODS] = k
                 return status
@@ -157,7 +167,7 @@ def steady_state(
         floor = max(1e-3 * biggest, 1e-300)
         # change over m periods of the Poincare map (and, for m = 1, of the first harmonics)
         for m in range(1, MAX_MULTIPLE + 1):
-            if k + 1 < m:
+            if age_k + 1 < m:
                 changes[m, 0] = math.inf
                 continue
             d = 0.0
@@ -165,7 +175,7 @@ def steady_state(
                 swing = max(swing_hi[i] - swing_lo[i], floor)
                 d = max(d, abs(z[i] - ends[MAX_MULTIPLE - m, i]) / swing)
             if m == 1:
-                if k > 0:
+                if age_k > 0:
                     for o in range(n_outputs):
                         mag = math.hypot(re[o], im[o])
                         diff = math.hypot(re[o] - re_prev[o], im[o] - im_prev[o])
@@ -197,7 +207,7 @@ def steady_state(
                 info[INFO_CHANGE] = d
                 info[INFO_ESTIMATE] = estimate
                 info[INFO_RHO] = rho
-            enough = k + 1 >= max(min_periods, 2 * m + 1) and k >= 2
+            enough = k + 1 >= max(min_periods, 2 * m + 1) and age_k >= 2 and age_k + 1 >= 2 * m + 1
             if enough and (estimate < tolerance or d < 1e-3 * tolerance):
                 # a response of period q dividing m also repeats every m periods: report the
                 # shortest period whose own change is negligible (below 100 x tolerance); the
@@ -223,6 +233,39 @@ def steady_state(
                 for i in range(n):
                     y_final[i] = z[i] * scale[i]
                 return rb.SUCCESS
+        # Aitken extrapolation along a dominant real contraction: when the last two steps of
+        # the Poincare map are parallel, D_k = r D_(k-1) with a steady ratio r, the fixed point
+        # lies r / (1 - r) times the last step further on. (A complex pair of multipliers
+        # turns the steps, so they are not parallel and no jump is made.) The criterion
+        # above still has to be met by the periods after the jump.
+        if extrapolate != 0 and k - last_jump >= 4 and age_k >= 3 and changes[1, 0] > tolerance:
+            dot = 0.0
+            norm_old = 0.0
+            norm_new = 0.0
+            for i in range(n):
+                new = ends[MAX_MULTIPLE, i] - ends[MAX_MULTIPLE - 1, i]
+                old = ends[MAX_MULTIPLE - 1, i] - ends[MAX_MULTIPLE - 2, i]
+                dot += new * old
+                norm_old += old * old
+                norm_new += new * new
+            if norm_old > 0.0 and norm_new > 0.0:
+                r = dot / norm_old
+                residual = 0.0
+                for i in range(n):
+                    new = ends[MAX_MULTIPLE, i] - ends[MAX_MULTIPLE - 1, i]
+                    old = ends[MAX_MULTIPLE - 1, i] - ends[MAX_MULTIPLE - 2, i]
+                    residual += (new - r * old) ** 2
+                if 0.3 < abs(r) < 0.995 and residual < 4e-4 * norm_new:
+                    factor = r / (1.0 - r)
+                    for i in range(n):
+                        z[i] += factor * (ends[MAX_MULTIPLE, i] - ends[MAX_MULTIPLE - 1, i])
+                    for row in range(MAX_MULTIPLE + 1):
+                        for i in range(n):
+                            ends[row, i] = z[i]
+                        for m in range(MAX_MULTIPLE + 1):
+                            changes[m, row] = math.inf
+                    start = k + 1
+                    last_jump = k
     slot = (max_periods - 1) % MAX_MULTIPLE
     for j in range(n_samples):
         for o in range(n_outputs):
@@ -250,6 +293,10 @@ class SteadyStateSettings:
         Bounds on the number of periods integrated.
     max_steps_per_sample
         Step limit between two samples before the point is declared failed.
+    extrapolate
+        Jump ahead along a steadily contracting sequence of periods (Aitken extrapolation of
+        the Poincare map); the steady-state criterion is then checked on the periods after
+        the jump, so the result is that of the plain iteration, reached sooner.
     """
 
     rtol: float = 1e-7
@@ -259,6 +306,7 @@ class SteadyStateSettings:
     min_periods: int = 3
     max_periods: int = 2000
     max_steps_per_sample: int = 200_000
+    extrapolate: bool = True
 
 
 @dataclass(frozen=True)
@@ -342,6 +390,7 @@ def run_steady_state(
     scale: np.ndarray,
     settings: SteadyStateSettings,
     initial_step: float = 0.0,
+    n_kinematic: int = 0,
 ) -> PeriodicResponse:
     """Run :func:`steady_state` from ``t = 0`` and package its result."""
     n = initial_state.shape[0]
@@ -356,7 +405,8 @@ def run_steady_state(
         rhs, jac, output, parameters, np.ascontiguousarray(initial_state, dtype=np.float64),
         0.0, period, m, n_outputs, np.ascontiguousarray(scale, dtype=np.float64),
         settings.rtol, settings.atol, settings.tolerance, settings.min_periods,
-        settings.max_periods, settings.max_steps_per_sample, samples, states, y_final, info, stats,
+        settings.max_periods, settings.max_steps_per_sample, samples, states, y_final, info, stats, n_kinematic,
+        int(settings.extrapolate),
     )  # fmt: skip
     periods = int(info[INFO_PERIODS])
     window = int(info[INFO_WINDOW])

@@ -157,6 +157,71 @@ def _f_scaled(rhs, t, z, p, scale, ytmp, out):
         out[i] /= scale[i]
 
 
+@njit(cache=True)
+def make_workspace(scale: np.ndarray, n_kinematic: int):
+    """Arrays :func:`advance` reuses, allocated once per integration.
+
+    ``n_kinematic`` > 0 declares that the first ``n_kinematic`` equations are kinematic,
+    dq_i/dt = v_i with v_i the state ``n_kinematic + i`` (a second-order system written in
+    first order), so that the linear system of each step can be reduced to the other
+    ``n - n_kinematic`` unknowns (see :func:`_factor`); 0 solves the full system.
+    """
+    n = scale.shape[0]
+    m = n - n_kinematic
+    stages = np.zeros((6, n))
+    vectors = np.zeros((8, n))
+    jacobian = np.zeros((n, n))
+    matrix = np.zeros((m, m))
+    ratio = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            ratio[i, j] = scale[j] / scale[i]
+    piv = np.zeros(m, dtype=np.int64)
+    return stages, vectors, jacobian, matrix, ratio, piv
+
+
+@njit(cache=True)
+def _factor(jy: np.ndarray, h_gamma: float, n_kin: int, matrix: np.ndarray, piv: np.ndarray) -> bool:
+    """Factor the step matrix G = I/(h gamma) - J, reduced by the kinematic rows.
+
+    With rows i < n_kin of J equal to c_i e_(n_kin + i) (dq_i/dt = c_i v_i in scaled form),
+    the unknowns x_q of G x = b follow from x_q,i = h gamma (b_i + c_i x_v,i), and the other
+    rows become R x' = b' with R = G[k:, k:] + h gamma G[k:, :k] diag(c) added onto the v
+    columns, b' = b[k:] - h gamma G[k:, :k] b[:k] (k = n_kin).
+    """
+    n = jy.shape[0]
+    k = n_kin
+    inv = 1.0 / h_gamma
+    for r in range(k, n):
+        for c in range(k, n):
+            matrix[r - k, c - k] = -jy[r, c]
+        matrix[r - k, r - k] += inv
+        for j in range(k):
+            # G[r, j] = -J[r, j] for the q column j, moved onto the v column j
+            matrix[r - k, j] += -jy[r, j] * h_gamma * jy[j, k + j]
+    return lu_factor(matrix, piv)
+
+
+@njit(cache=True)
+def _solve(
+    jy: np.ndarray, h_gamma: float, n_kin: int, matrix: np.ndarray, piv: np.ndarray, b: np.ndarray, tmp: np.ndarray
+) -> None:
+    """Solve G x = b in place with the factors of :func:`_factor`."""
+    n = jy.shape[0]
+    k = n_kin
+    m = n - k
+    for r in range(k, n):
+        acc = b[r]
+        for j in range(k):
+            acc += jy[r, j] * h_gamma * b[j]  # - G[r, j] h gamma b_j with G[r, j] = -J[r, j]
+        tmp[r - k] = acc
+    lu_solve(matrix, piv, tmp[:m])
+    for i in range(k):
+        b[i] = h_gamma * (b[i] + jy[i, k + i] * tmp[i])
+    for r in range(k, n):
+        b[r] = tmp[r - k]
+
+
 @njit(cache=True, nogil=True)
 def advance(
     rhs,
@@ -171,23 +236,24 @@ def advance(
     h_max: float,
     max_steps: int,
     stats: np.ndarray,
+    work,
+    n_kin: int,
 ) -> int:
     """Advance scaled state ``z`` in place from ``t`` to exactly ``t_end``.
 
     The step to try first is ``stats[STAT_H]``, and the step the controller proposes next is
-    left there, so successive calls continue smoothly. Returns a status code.
+    left there, so successive calls continue smoothly. ``work`` comes from
+    :func:`make_workspace` with the same ``n_kin``. Returns a status code.
     """
     n = z.shape[0]
-    k = np.zeros((6, n))
-    f0 = np.empty(n)
-    ft = np.empty(n)
-    fs = np.empty(n)
-    zs = np.empty(n)
-    znew = np.empty(n)
-    ytmp = np.empty(n)
-    jy = np.empty((n, n))
-    g = np.empty((n, n))
-    piv = np.zeros(n, dtype=np.int64)
+    k, vectors, jy, matrix, ratio, piv = work
+    f0 = vectors[0]
+    ft = vectors[1]
+    fs = vectors[2]
+    zs = vectors[3]
+    znew = vectors[4]
+    ytmp = vectors[5]
+    tmp = vectors[6]
     roundoff = 2.220446049250313e-16
     h_try = min(stats[STAT_H], h_max)
     if not h_try > 0.0:
@@ -209,7 +275,7 @@ def advance(
         stats[STAT_JAC] += 1.0
         for i in range(n):
             for j in range(n):
-                jy[i, j] = jy[i, j] * scale[j] / scale[i]
+                jy[i, j] *= ratio[i, j]
         _f_scaled(rhs, t, z, p, scale, ytmp, f0)
         delta = math.sqrt(roundoff) * max(1e-5, abs(t))
         _f_scaled(rhs, t + delta, z, p, scale, ytmp, ft)
@@ -226,12 +292,8 @@ def advance(
                 return TOO_MANY_STEPS
             steps += 1
             stats[STAT_STEPS] += 1.0
-            inv_hg = 1.0 / (h * GAMMA)
-            for i in range(n):
-                for j in range(n):
-                    g[i, j] = -jy[i, j]
-                g[i, i] += inv_hg
-            if not lu_factor(g, piv):
+            h_gamma = h * GAMMA
+            if not _factor(jy, h_gamma, n_kin, matrix, piv):
                 stats[STAT_REJECTED] += 1.0
                 h *= 0.5
                 last = False
@@ -254,7 +316,7 @@ def advance(
                     for j in range(s):
                         acc += C[s, j] / h * k[j, i]
                     k[s, i] = acc
-                lu_solve(g, piv, k[s])
+                _solve(jy, h_gamma, n_kin, matrix, piv, k[s], tmp)
             err = 0.0
             finite = True
             for i in range(n):
@@ -306,6 +368,7 @@ INTEGRATE_SIGNATURE = types.int64(
     types.int64,
     types.float64[:, ::1],
     types.float64[::1],
+    types.int64,
 )
 
 
@@ -323,13 +386,17 @@ def integrate(
     max_steps: int,
     y_out: np.ndarray,
     stats: np.ndarray,
+    n_kinematic: int,
 ) -> int:
     """Integrate from ``t_out[0]`` (state ``y0``) through each time of ``t_out``.
+
+    ``n_kinematic``: see :func:`make_workspace` (0 for a general first-order system).
 
     Writes the state at each ``t_out[k]`` into ``y_out[k]`` (landing on each time exactly,
     no interpolation). Returns a status code; on failure the rows not reached are NaN.
     """
     n = y0.shape[0]
+    work = make_workspace(scale, n_kinematic)
     z = np.empty(n)
     for i in range(n):
         z[i] = y0[i] / scale[i]
@@ -338,7 +405,9 @@ def integrate(
         for i in range(n):
             y_out[r, i] = math.nan
     for r in range(1, t_out.shape[0]):
-        status = advance(rhs, jac, t_out[r - 1], z, t_out[r], p, scale, rtol, atol, h_max, max_steps, stats)
+        status = advance(
+            rhs, jac, t_out[r - 1], z, t_out[r], p, scale, rtol, atol, h_max, max_steps, stats, work, n_kinematic
+        )
         if status != SUCCESS:
             return status
         for i in range(n):
