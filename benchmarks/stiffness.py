@@ -36,8 +36,9 @@ def main() -> None:
     states = np.empty((t.size, model.index.n_states))
     stats = np.zeros(rb.N_STATS)
     scale = vm.state_scales(model, amplitude, amplitude * 2 * math.pi * frequency)
-    status = rb.integrate(vm.rhs, vm.jac, np.zeros(model.index.n_states), t, p, scale, 1e-6, 1e-8, 1.0 / frequency / 200,
-                          10**7, states, stats, vm.N_DOF)  # fmt: skip
+    y0 = np.zeros(model.index.n_states)
+    step = 1.0 / frequency / 200
+    status = rb.integrate(vm.rhs, vm.jac, y0, t, p, scale, 1e-6, 1e-8, step, 10**7, states, stats, vm.N_DOF)
     assert status == rb.SUCCESS, rb.STATUS_TEXT[status]
     fastest = []
     slowest = []
@@ -52,7 +53,10 @@ def main() -> None:
     print(f"road {1e3 * amplitude:g} mm at {frequency:g} Hz, {stats[rb.STAT_STEPS]:.0f} steps")
     print(f"largest |Re lambda| over the last period: {fastest.min():.3g} to {fastest.max():.3g} 1/s "
           f"(time constant down to {1 / fastest.max():.3g} s)")  # fmt: skip
-    print(f"slowest oscillatory |lambda|: {min(slowest):.3g} rad/s; stiffness ratio up to {fastest.max() / min(slowest):.3g}")
+    print(
+        f"slowest oscillatory |lambda|: {min(slowest):.3g} rad/s; "
+        f"stiffness ratio up to {fastest.max() / min(slowest):.3g}"
+    )
     print(f"an explicit RK4 would need steps below about {2.8 / fastest.max():.3g} s; RODAS4 took "
           f"{(t[-1] - t[0]) / stats[rb.STAT_STEPS]:.3g} s on average")  # fmt: skip
 

@@ -136,3 +136,21 @@ def test_paper_is_the_calibrated_source() -> None:
     assert paper.calibration is not None and source.calibration is None
     assert paper.calibration.base == "built-in paper-source"
     assert paper.engine == source.engine and paper.corners == source.corners
+
+
+def test_compiled_mount_forces_match_the_mount_axes(paper) -> None:
+    """The compiled outputs' vehicle-axis forces are A^T of the mount-axis forces."""
+    from enginemount.components import mount_element
+
+    model = vm.build_model(paper, "hydraulic")
+    p = vm.pack(model, vm.Inputs(None, None))
+    rng = np.random.default_rng(5)
+    states = rng.normal(size=(20, model.index.n_states)) * vm.state_scales(model) * 0.3
+    forces = vm.mount_forces(model, states, p)
+    total = np.zeros(20)
+    for m in model.mounts:
+        expected = mount_element.body_force(forces[m.name]["local"], m.axes)
+        np.testing.assert_allclose(forces[m.name]["vehicle"], expected, rtol=1e-12, atol=1e-9)
+        total += forces[m.name]["vehicle"][:, 2]
+    outputs = vm.evaluate_outputs(states, p, len(vm.output_names(model)))
+    np.testing.assert_allclose(outputs[:, vm.output_names(model).index("transmitted_force_z")], total, rtol=1e-12)

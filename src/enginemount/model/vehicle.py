@@ -50,7 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from enginemount.components import crank_train, road
+from enginemount.components import corner, crank_train, mount_element, rigid_body, road, sprung_mass
 from enginemount.components import hydraulic_mount as hem
 from enginemount.errors import InputError
 from enginemount.params.schema import EngineMountLayout, VehicleParameters
@@ -63,6 +63,7 @@ DOF_NAMES = (
 DOF_UNITS = ("m", "m", "m", "rad", "rad", "rad", "m", "rad", "rad", "m", "m", "m", "m")
 N_DOF = 13
 ENGINE = slice(0, 6)
+BODY = slice(6, 9)
 BODY_Z, BODY_RX, BODY_RY = 6, 7, 8
 WHEELS = (9, 10, 11, 12)
 CORNER_NAMES = ("fl", "fr", "rl", "rr")
@@ -85,10 +86,6 @@ def dof_index(name: str) -> int:
         return DOF_NAMES.index(name)
     except ValueError:
         raise InputError(f"unknown DOF {name!r}; the DOFs are: {', '.join(DOF_NAMES)}") from None
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 @dataclass(frozen=True)
@@ -201,12 +198,8 @@ def _mount_geometry(
     r = np.array(layout.position)
     p = engine_position + r
     b = np.zeros((3, N_DOF))
-    b[:, 0:3] = np.eye(3)
-    b[:, 3:6] = -_skew(r)  # theta x r = -r x theta
-    # body side: (0, 0, z_b) + (theta_x, theta_y, 0) x p
-    b[:, BODY_Z] -= np.array([0.0, 0.0, 1.0])
-    b[:, BODY_RX] -= np.cross([1.0, 0.0, 0.0], p)
-    b[:, BODY_RY] -= np.cross([0.0, 1.0, 0.0], p)
+    b[:, ENGINE] = rigid_body.point_kinematics(r)  # engine side
+    b[:, BODY] = -sprung_mass.point_kinematics(p)  # minus the body side
     return MountGeometry(
         name=name,
         axes=np.array(layout.axes, dtype=float),
@@ -235,11 +228,8 @@ def build_model(vehicle: VehicleParameters, mounts: str | None = None) -> Vehicl
     e = vehicle.engine
     body = vehicle.body
     mass = np.zeros((N_DOF, N_DOF))
-    mass[0:3, 0:3] = e.mass * np.eye(3)
-    mass[3:6, 3:6] = np.array(e.inertia, dtype=float)
-    mass[BODY_Z, BODY_Z] = body.sprung_mass
-    mass[BODY_RX, BODY_RX] = body.roll_inertia
-    mass[BODY_RY, BODY_RY] = body.pitch_inertia
+    mass[ENGINE, ENGINE] = rigid_body.mass_matrix(e.mass, np.array(e.inertia, dtype=float))
+    mass[BODY, BODY] = sprung_mass.mass_matrix(body.sprung_mass, body.roll_inertia, body.pitch_inertia)
     stiffness = np.zeros((N_DOF, N_DOF))
     damping = np.zeros((N_DOF, N_DOF))
     geometries = []
@@ -253,30 +243,29 @@ def build_model(vehicle: VehicleParameters, mounts: str | None = None) -> Vehicl
         if geometry.hydraulic:
             k_local[2] = 0.0
             c_local[2] = 0.0
-        stiffness += ab.T @ np.diag(k_local) @ ab
-        damping += ab.T @ np.diag(c_local) @ ab
+        stiffness += mount_element.local_stiffness(ab, k_local)
+        damping += mount_element.local_stiffness(ab, c_local)
         geometries.append(geometry)
     corners = np.zeros((4, 2))
     kt = np.zeros(4)
     ct = np.zeros(4)
     for j, name in enumerate(CORNER_NAMES):
-        corner = getattr(vehicle.corners, name)
-        x, y = corner.position
+        data = getattr(vehicle.corners, name)
+        x, y = data.position
         corners[j] = (x, y)
         wheel = WHEELS[j]
-        mass[wheel, wheel] = corner.unsprung_mass
-        # suspension deflection: body corner minus wheel
-        s = np.zeros(N_DOF)
-        s[BODY_Z] = 1.0
-        s[BODY_RX] = y
-        s[BODY_RY] = -x
-        s[wheel] = -1.0
-        stiffness += corner.suspension_stiffness * np.outer(s, s)
-        damping += corner.suspension_damping * np.outer(s, s)
-        stiffness[wheel, wheel] += corner.tire_stiffness
-        damping[wheel, wheel] += corner.tire_damping
-        kt[j] = corner.tire_stiffness
-        ct[j] = corner.tire_damping
+        mass[wheel, wheel] = data.unsprung_mass
+        direction = corner.suspension_direction(sprung_mass.corner_vertical(x, y), wheel, N_DOF, BODY)
+        k_suspension, c_suspension = corner.element_matrices(
+            direction, data.suspension_stiffness, data.suspension_damping
+        )
+        stiffness += k_suspension
+        damping += c_suspension
+        # the tire joins the wheel to the road (the road enters as an input, eq. (12))
+        stiffness[wheel, wheel] += data.tire_stiffness
+        damping[wheel, wheel] += data.tire_damping
+        kt[j] = data.tire_stiffness
+        ct[j] = data.tire_damping
     hydraulic_names = [g.name for g in geometries if g.hydraulic]
     fluid = {
         name: slice(2 * N_DOF + hem.N_STATES * i, 2 * N_DOF + hem.N_STATES * (i + 1))
