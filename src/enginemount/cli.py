@@ -263,12 +263,7 @@ def mount_stiffness_command(
             hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name
         )
     else:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
-
-        with Progress(
-            "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-            TimeElapsedColumn(), TimeRemainingColumn(), transient=True,
-        ) as bar:  # fmt: skip
+        with _progress_bar() as bar:
             task = bar.add_task(f"rig: {name}", total=n_runs)
             result = dynamic_stiffness(
                 hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers,
@@ -668,6 +663,29 @@ def _rpm(text: str, option: str) -> float:
     return value * 30.0 / 3.141592653589793
 
 
+def _progress_bar() -> Any:
+    """A rich progress bar: points done of total, rate, elapsed and remaining time."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+    from rich.text import Text
+
+    class RateColumn(ProgressColumn):
+        def render(self, task: Any) -> Text:
+            speed = task.finished_speed or task.speed
+            return Text(f"{speed:.2f} points/s" if speed else "-- points/s")
+
+    return Progress(
+        "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), RateColumn(),
+        TimeElapsedColumn(), "left", TimeRemainingColumn(), transient=True,
+    )  # fmt: skip
+
+
 def _progress_runner(label: str, quiet: bool) -> Any:
     """A context manager yielding a progress callback (a rich bar on a terminal)."""
     import contextlib
@@ -677,12 +695,7 @@ def _progress_runner(label: str, quiet: bool) -> Any:
 
     @contextlib.contextmanager
     def bar() -> Any:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
-
-        with Progress(
-            "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(), "points",
-            TimeElapsedColumn(), TimeRemainingColumn(), transient=True,
-        ) as progress:  # fmt: skip
+        with _progress_bar() as progress:
             task = progress.add_task(label, total=None)
             yield lambda done, total: progress.update(task, completed=done, total=total)
 
