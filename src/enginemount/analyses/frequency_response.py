@@ -200,11 +200,16 @@ def _road_linear(model: vm.VehicleModel, sweep: RoadSweep, frequencies: np.ndarr
         first = c @ y
         harmonics = np.zeros((len(first), len(ROAD_HARMONICS)), dtype=complex)
         harmonics[:, 0] = first
-        records.append(
-            {"ok": True, "message": "", "periods": 0, "period_multiple": 1, "steps": 0,
-             "re": harmonics.real.tolist(), "im": harmonics.imag.tolist(), "spectrum": None}
-        )  # fmt: skip
+        records.append(_linear_record(harmonics))
     return records
+
+
+def _linear_record(harmonics: np.ndarray) -> dict[str, Any]:
+    """A point record of the linear method (no integration, nothing to fail)."""
+    return {
+        "ok": True, "message": "", "periods": 0, "period_multiple": 1, "steps": 0,
+        "re": harmonics.real.tolist(), "im": harmonics.imag.tolist(), "spectrum": None,
+    }  # fmt: skip
 
 
 def road_sweep(
@@ -435,10 +440,7 @@ def _engine_linear(model: vm.VehicleModel, speeds: np.ndarray) -> list[dict[str,
             b[vm.N_DOF : 2 * vm.N_DOF] = minv[:, 0:6] @ spectrum[order]
             y = np.linalg.solve(1j * order * speed * np.eye(n) - a, b)
             harmonics[:, order - 1] = c @ y
-        records.append(
-            {"ok": True, "message": "", "periods": 0, "period_multiple": 1, "steps": 0,
-             "re": harmonics.real.tolist(), "im": harmonics.imag.tolist(), "spectrum": None}
-        )  # fmt: skip
+        records.append(_linear_record(harmonics))
     return records
 
 

@@ -419,6 +419,17 @@ def _road_terms(t: float, p: np.ndarray, acc: np.ndarray, o: int) -> None:
             acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
 
 
+@njit(cache=True, inline="always")
+def _axial_motion(y: np.ndarray, p: np.ndarray, o: int) -> tuple[float, float]:
+    """Compression X_e = -a.q and its rate V_e = -a.v of the hydraulic mount whose block is at o."""
+    xe = 0.0
+    ve = 0.0
+    for j in range(N_DOF):
+        xe -= p[o + j] * y[j]
+        ve -= p[o + j] * y[N_DOF + j]
+    return xe, ve
+
+
 # Reassociation lets LLVM vectorise the dot products; no NaN/Inf assumptions are made (the
 # integrator relies on seeing non-finite values to reject a step).
 FAST = {"reassoc", "contract"}
@@ -439,11 +450,7 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
     base = int(p[H_MOUNTS])
     for m in range(n_hem):
         o = base + MOUNT_STRIDE * m
-        xe = 0.0
-        ve = 0.0
-        for j in range(N_DOF):
-            xe -= p[o + j] * y[j]
-            ve -= p[o + j] * y[N_DOF + j]
+        xe, ve = _axial_motion(y, p, o)
         s = 2 * N_DOF + hem.N_STATES * m
         hem.derivatives(y, s, p, o + 2 * N_DOF, ve, dydt)
         force = hem.force(y, s, p, o + 2 * N_DOF, xe, ve)
@@ -523,11 +530,7 @@ def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     axial_out = N_DOF + 3 * n_mounts + 1
     for m in range(n_hem):
         o = base + MOUNT_STRIDE * m
-        xe = 0.0
-        ve = 0.0
-        for j in range(N_DOF):
-            xe -= p[o + j] * y[j]
-            ve -= p[o + j] * y[N_DOF + j]
+        xe, ve = _axial_motion(y, p, o)
         out[axial_out + m] = hem.force(y, 2 * N_DOF + hem.N_STATES * m, p, o + 2 * N_DOF, xe, ve)
     total = 0.0
     ob = int(p[H_OUT_MOUNTS])
