@@ -66,6 +66,7 @@ ENGINE = slice(0, 6)
 BODY = slice(6, 9)
 BODY_Z, BODY_RX, BODY_RY = 6, 7, 8
 WHEELS = (9, 10, 11, 12)
+N_COUPLED = 9  # engine and body DOFs: a mount moves only these, and a wheel couples only to the body
 CORNER_NAMES = ("fl", "fr", "rl", "rr")
 
 # Header of the packed parameter vector: positions of its blocks (stored as floats).
@@ -339,9 +340,17 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     header[H_N_STATES] = model.index.n_states
     # -[M^-1 K, M^-1 C] (13 x 26): the accelerations of the linear elements are this times y[0:26]
     add(H_MK, -np.hstack([minv @ model.stiffness, minv @ model.damping]))
+    minv_k = minv @ model.stiffness
+    minv_c = minv @ model.damping
+    for i in range(N_COUPLED, N_DOF):  # the block structure the right-hand side relies on
+        others = [j for j in range(N_DOF) if j != i and not BODY_Z <= j < N_COUPLED]
+        if np.abs(minv_k[i, others]).max() > 0 or np.abs(minv_c[i, others]).max() > 0:
+            raise AssertionError(f"{DOF_NAMES[i]} couples to more than the body; the assembly does not expect it")
     mount_blocks = []
     for m in hydraulic:
         a = m.axial
+        if np.abs(a[N_COUPLED:]).max() > 0 or np.abs((minv @ a)[N_COUPLED:]).max() > 0:
+            raise AssertionError(f"mount {m.name} moves a wheel DOF; the assembly does not expect it")
         mount_blocks.append(np.concatenate([a, minv @ a, hem.pack(m.layout.hydraulic)]))
     add(H_MOUNTS, np.concatenate(mount_blocks) if mount_blocks else np.zeros(0))
     gz = np.zeros((N_DOF, 4))
@@ -424,7 +433,7 @@ def _axial_motion(y: np.ndarray, p: np.ndarray, o: int) -> tuple[float, float]:
     """Compression X_e = -a.q and its rate V_e = -a.v of the hydraulic mount whose block is at o."""
     xe = 0.0
     ve = 0.0
-    for j in range(N_DOF):
+    for j in range(N_COUPLED):
         xe -= p[o + j] * y[j]
         ve -= p[o + j] * y[N_DOF + j]
     return xe, ve
@@ -441,10 +450,19 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
     mk = int(p[H_MK])
     for i in range(N_DOF):
         dydt[i] = y[N_DOF + i]
+    # the linear elements, -[M^-1 K, M^-1 C] y, by blocks: the engine and body rows (0-8)
+    # couple to every DOF; a wheel row couples only to the body and to its own wheel
+    for i in range(N_COUPLED):
         s = 0.0
         row = mk + 2 * N_DOF * i
         for j in range(2 * N_DOF):
             s += p[row + j] * y[j]
+        dydt[N_DOF + i] = s
+    for i in range(N_COUPLED, N_DOF):
+        row = mk + 2 * N_DOF * i
+        s = p[row + i] * y[i] + p[row + N_DOF + i] * y[N_DOF + i]
+        for j in range(BODY_Z, N_COUPLED):
+            s += p[row + j] * y[j] + p[row + N_DOF + j] * y[N_DOF + j]
         dydt[N_DOF + i] = s
     n_hem = int(p[H_N_HEM])
     base = int(p[H_MOUNTS])
@@ -454,7 +472,7 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         s = 2 * N_DOF + hem.N_STATES * m
         hem.derivatives(y, s, p, o + 2 * N_DOF, ve, dydt)
         force = hem.force(y, s, p, o + 2 * N_DOF, xe, ve)
-        for i in range(N_DOF):
+        for i in range(N_COUPLED):
             dydt[N_DOF + i] += p[o + N_DOF + i] * force
     if p[H_ROAD_MODE] != ROAD_NONE:
         _road_terms(t, p, dydt, N_DOF)
