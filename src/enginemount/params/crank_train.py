@@ -8,12 +8,11 @@ z up); angles are in radians (a string such as ``"30 deg"`` is converted).
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo, WithJsonSchema, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
-from enginemount.params.fields import quantity
-from enginemount.units import to_si
+from enginemount.params.fields import quantity, vector
 
 #: Tolerance on the length of ``crank_axis`` (it must be a unit vector).
 UNIT_LENGTH_TOLERANCE = 1e-6
@@ -28,33 +27,7 @@ class _Strict(BaseModel):
 
 def _vector(unit: str, description: str) -> Any:
     """A 3-vector field: a list of three numbers (in ``unit``) or quantity strings."""
-
-    def convert(value: Any) -> tuple[float, float, float]:
-        if not isinstance(value, (list, tuple)) or len(value) != 3:
-            raise ValueError(f"expected a list of 3 values in {unit or 'dimensionless units'}")
-        components = []
-        for i, item in enumerate(value):
-            try:
-                components.append(to_si(item, unit, what=f"[{i}]"))
-            except Exception as exc:
-                raise ValueError(str(exc)) from None
-        return (components[0], components[1], components[2])
-
-    return Annotated[
-        tuple[float, float, float],
-        BeforeValidator(convert),
-        WithJsonSchema(
-            {
-                "type": "array",
-                "items": {"anyOf": [{"type": "number"}, {"type": "string"}]},
-                "minItems": 3,
-                "maxItems": 3,
-                "unit": unit,
-                "description": description,
-            }
-        ),
-        Field(description=description, json_schema_extra={"unit": unit}),
-    ]
+    return vector(unit, 3, description)
 
 
 class CylinderParameters(_Strict):

@@ -66,3 +66,36 @@ def unit_of(model: type, name: str) -> str:
     if isinstance(extra, dict):
         return str(extra.get("unit", ""))
     return ""
+
+
+def vector(unit: str, length: int | None, description: str | None = None) -> Any:
+    """An annotated tuple of floats for a vector quantity.
+
+    Accepts a list of numbers (in ``unit``) or quantity strings; ``length`` None accepts any
+    non-empty length. The JSON Schema allows numbers and strings and carries the unit.
+    """
+    size = f"{length} values" if length is not None else "values"
+
+    def convert(value: Any) -> tuple[float, ...]:
+        if not isinstance(value, (list, tuple)) or not value or (length is not None and len(value) != length):
+            raise ValueError(f"expected a list of {size} in {unit or 'dimensionless units'}")
+        try:
+            return tuple(to_si(item, unit, what=f"[{i}]") for i, item in enumerate(value))
+        except InputError as exc:
+            raise ValueError(str(exc)) from None
+
+    schema: dict[str, Any] = {
+        "type": "array",
+        "items": {"anyOf": [{"type": "number"}, {"type": "string"}]},
+        "unit": unit,
+    }
+    if length is not None:
+        schema |= {"minItems": length, "maxItems": length}
+    if description:
+        schema["description"] = description
+    return Annotated[
+        tuple[float, ...],
+        BeforeValidator(convert),
+        WithJsonSchema(schema),
+        Field(description=description, json_schema_extra={"unit": unit}),
+    ]

@@ -10,11 +10,10 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from enginemount.params.crank_train import CrankTrainParameters
-from enginemount.params.fields import quantity
-from enginemount.units import to_si
+from enginemount.params.fields import quantity, vector
 
 
 class _Strict(BaseModel):
@@ -118,51 +117,12 @@ DERIVED_FROM_GEOMETRY = (
 
 
 # ---------------------------------------------------------------- vectors with units
-def _vector_any(unit: str) -> Any:
-    """A list of any length of quantities in ``unit``."""
-
-    def convert(value: Any) -> tuple[float, ...]:
-        if not isinstance(value, (list, tuple)) or not value:
-            raise ValueError(f"expected a non-empty list of values in {unit}")
-        try:
-            return tuple(to_si(item, unit, what=f"[{i}]") for i, item in enumerate(value))
-        except Exception as exc:
-            raise ValueError(str(exc)) from None
-
-    return Annotated[
-        tuple[float, ...],
-        BeforeValidator(convert),
-        WithJsonSchema({"type": "array", "items": {"anyOf": [{"type": "number"}, {"type": "string"}]}, "unit": unit}),
-        Field(json_schema_extra={"unit": unit}),
-    ]
-
-
 def _vector(unit: str, length: int) -> Any:
-    def convert(value: Any) -> tuple[float, ...]:
-        if not isinstance(value, (list, tuple)) or len(value) != length:
-            raise ValueError(f"expected a list of {length} values in {unit}")
-        out = []
-        for i, item in enumerate(value):
-            try:
-                out.append(to_si(item, unit, what=f"[{i}]"))
-            except Exception as exc:
-                raise ValueError(str(exc)) from None
-        return tuple(out)
+    return vector(unit, length)
 
-    return Annotated[
-        tuple[float, ...],
-        BeforeValidator(convert),
-        WithJsonSchema(
-            {
-                "type": "array",
-                "items": {"anyOf": [{"type": "number"}, {"type": "string"}]},
-                "minItems": length,
-                "maxItems": length,
-                "unit": unit,
-            }
-        ),
-        Field(json_schema_extra={"unit": unit}),
-    ]
+
+def _vector_any(unit: str) -> Any:
+    return vector(unit, None)
 
 
 class EngineMountLayout(_Strict):
