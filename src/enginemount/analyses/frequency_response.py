@@ -268,19 +268,10 @@ def road_sweep(
     settings = settings or SweepSettings()
     sweep = RoadSweep(amplitude, road_phase, vehicle_speed if road_phase == "wheelbase-delay" else None, method)
     models = {kind: vm.build_model(vehicle, kind) for kind in types}
-    results: dict[tuple[str, float], dict[str, Any]] = {}
-    if store is not None:
-        results.update({(k[0], float(k[1])): r for k, r in store.records.items()})
-    if method == "linear":
-        for kind in types:
-            for frequency, record in zip(f, _road_linear(models[kind], sweep, f), strict=True):
-                results[(kind, float(frequency))] = record
-    else:
-        todo = [(kind, float(fr)) for kind in types for fr in f if (kind, float(fr)) not in results]
-        _run_points(
-            todo, lambda key: _road_time_point(models[key[0]], sweep, key[1], settings), results, store,
-            progress, len(types) * f.size, workers,
-        )  # fmt: skip
+    results = _collect(
+        types, f, method, lambda kind: _road_linear(models[kind], sweep, f),
+        lambda key: _road_time_point(models[key[0]], sweep, key[1], settings), store, progress, workers,
+    )  # fmt: skip
     dataset = _assemble(models, types, f, "frequency", results, ROAD_HARMONICS, "harmonic")
     dataset["frequency"].attrs.update({"units": "Hz", "long_name": "road frequency"})
     dataset["harmonic"].attrs.update({"long_name": "multiple of the road frequency"})
@@ -299,6 +290,31 @@ def road_sweep(
         }
     )
     return dataset
+
+
+def _collect(
+    types: tuple[str, ...],
+    x: np.ndarray,
+    method: str,
+    linear: Callable[[str], list[dict[str, Any]]],
+    compute: Callable[[tuple[str, float]], dict[str, Any]],
+    store: PointStore | None,
+    progress: Callable[[int, int], None] | None,
+    workers: int | None,
+) -> dict[tuple[str, float], dict[str, Any]]:
+    """Point records by (mount type, x): stored ones, then the linear solution or the missing
+    time-domain points (run in parallel and stored as they finish)."""
+    results: dict[tuple[str, float], dict[str, Any]] = {}
+    if store is not None:
+        results.update({(k[0], float(k[1])): r for k, r in store.records.items()})
+    if method == "linear":
+        for kind in types:
+            for value, record in zip(x, linear(kind), strict=True):
+                results[(kind, float(value))] = record
+    else:
+        todo = [(kind, float(v)) for kind in types for v in x if (kind, float(v)) not in results]
+        _run_points(todo, compute, results, store, progress, len(types) * x.size, workers)
+    return results
 
 
 def _run_points(
@@ -470,20 +486,11 @@ def engine_sweep(
     speeds = rpm * math.pi / 30.0
     settings = settings or SweepSettings()
     models = {kind: vm.build_model(vehicle, kind) for kind in types}
-    results: dict[tuple[str, float], dict[str, Any]] = {}
-    if store is not None:
-        results.update({(k[0], float(k[1])): r for k, r in store.records.items()})
     by_rpm = dict(zip(rpm.tolist(), speeds.tolist(), strict=True))
-    if method == "linear":
-        for kind in types:
-            for value, record in zip(rpm, _engine_linear(models[kind], speeds), strict=True):
-                results[(kind, float(value))] = record
-    else:
-        todo = [(kind, float(r)) for kind in types for r in rpm if (kind, float(r)) not in results]
-        _run_points(
-            todo, lambda key: _engine_time_point(models[key[0]], by_rpm[key[1]], settings), results, store,
-            progress, len(types) * rpm.size, workers,
-        )  # fmt: skip
+    results = _collect(
+        types, rpm, method, lambda kind: _engine_linear(models[kind], speeds),
+        lambda key: _engine_time_point(models[key[0]], by_rpm[key[1]], settings), store, progress, workers,
+    )  # fmt: skip
     dataset = _assemble(models, types, rpm, "engine_speed", results, ENGINE_ORDERS, "order")
     dataset["engine_speed"].attrs.update({"units": "rpm", "long_name": "engine speed"})
     dataset["order"].attrs.update({"long_name": "engine order (multiple of crank speed)"})

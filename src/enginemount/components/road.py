@@ -119,10 +119,10 @@ from typing import Annotated, Literal
 
 import numpy as np
 from numba import njit
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from enginemount.errors import InputError
-from enginemount.params.fields import quantity
+from enginemount.params.fields import StrictModel, quantity
 
 #: Wheel order of every four-wheel array.
 WHEELS = ("fl", "fr", "rl", "rr")
@@ -155,11 +155,7 @@ _Phase = quantity("rad", "phi_w: phase of one wheel's road sine, eq. (R3)")
 _Speed = quantity("m/s", "v: vehicle speed, forward (+x), eqs (R1), (R2)", gt=0)
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class SineRoad(_Strict):
+class SineRoad(StrictModel):
     """The same road sine under every wheel, eq. (R3).
 
     Either the four ``phases`` (``phase_mode = "phases"``, the default) or the delay of a sine
@@ -203,7 +199,7 @@ class SineRoad(_Strict):
         return self
 
 
-class Iso8608Road(_Strict):
+class Iso8608Road(StrictModel):
     """A random road of an ISO 8608 class, eqs (R5), (R6); independent left and right tracks."""
 
     kind: Literal["iso8608"] = "iso8608"
@@ -212,7 +208,7 @@ class Iso8608Road(_Strict):
     seed: Annotated[int, Field(ge=0, description="seed of numpy.random.default_rng for the phases and frequencies")]
 
 
-class BumpRoad(_Strict):
+class BumpRoad(StrictModel):
     """A (1 - cos) bump across both tracks, eq. (R4)."""
 
     kind: Literal["bump"] = "bump"

@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import Field, ValidationInfo, field_validator
 
-from enginemount.params.fields import quantity, vector
+from enginemount.params.fields import StrictModel, quantity, vector
 
 #: Tolerance on the length of ``crank_axis`` (it must be a unit vector).
 UNIT_LENGTH_TOLERANCE = 1e-6
@@ -21,16 +21,12 @@ UNIT_LENGTH_TOLERANCE = 1e-6
 VERTICAL_REFERENCE_MINIMUM = 1e-6
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
 def _vector(unit: str, description: str) -> Any:
     """A 3-vector field: a list of three numbers (in ``unit``) or quantity strings."""
     return vector(unit, 3, description)
 
 
-class CylinderParameters(_Strict):
+class CylinderParameters(StrictModel):
     """One cylinder of the crank train: where its axis points and where its crank pin is."""
 
     bank_angle: quantity(
@@ -48,7 +44,7 @@ class CylinderParameters(_Strict):
     )
 
 
-class BalanceShaftParameters(_Strict):
+class BalanceShaftParameters(StrictModel):
     """A balance shaft: an unbalance turning at 1 or 2 times crank speed, either sense."""
 
     order: Literal[1, 2] = Field(description="k: speed of the shaft as a multiple of crank speed (1 or 2)")
@@ -64,7 +60,7 @@ class BalanceShaftParameters(_Strict):
     axial_position: quantity("m", "z_b: position of the shaft's unbalance along crank_axis from crank_origin")
 
 
-class CrankTrainParameters(_Strict):
+class CrankTrainParameters(StrictModel):
     """Slider-crank engine: geometry, masses, cylinders and balance shafts.
 
     Each cylinder has its own crank throw with a counterweight opposite its crank pin. The

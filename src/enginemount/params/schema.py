@@ -10,18 +10,14 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
 from enginemount.params.crank_train import CrankTrainParameters
-from enginemount.params.fields import quantity, vector
-
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+from enginemount.params.fields import StrictModel, quantity, vector
 
 
 # ---------------------------------------------------------------- hydraulic mount (lumped)
-class HydraulicMountParameters(_Strict):
+class HydraulicMountParameters(StrictModel):
     """Lumped parameters of one hydraulic engine mount, paper eqs (1)-(8).
 
     The rubber mount used for comparison is the same ``rubber_stiffness`` and
@@ -73,7 +69,7 @@ class HydraulicMountParameters(_Strict):
         return self
 
 
-class HydraulicGeometry(_Strict):
+class HydraulicGeometry(StrictModel):
     """Geometry and fluid of a hydraulic mount, converted to lumped parameters.
 
     The formulas are in :func:`enginemount.components.hydraulic_mount.lumped_from_geometry`
@@ -125,7 +121,7 @@ def _vector_any(unit: str) -> Any:
     return vector(unit, None)
 
 
-class EngineMountLayout(_Strict):
+class EngineMountLayout(StrictModel):
     """One engine mount of a vehicle: where it sits, how it is oriented, its rates.
 
     The local axes are u, v, w; the mount acts hydraulically along w (its main axis) and as
@@ -166,7 +162,7 @@ class EngineMountLayout(_Strict):
         return self
 
 
-class BodyParameters(_Strict):
+class BodyParameters(StrictModel):
     """The sprung mass: bounce, roll and pitch about its centre of mass (paper eq. (11))."""
 
     sprung_mass: quantity("kg", "M_s: sprung (body) mass", gt=0)
@@ -174,7 +170,7 @@ class BodyParameters(_Strict):
     pitch_inertia: quantity("kg*m^2", "I_sy: pitch moment of inertia about the body's y axis", gt=0)
 
 
-class CornerParameters(_Strict):
+class CornerParameters(StrictModel):
     """One corner: its unsprung mass on the suspension and tire (paper eq. (12))."""
 
     position: _vector("m", 2) = Field(description="x, y of the wheel centre relative to the body centre of mass")
@@ -185,7 +181,7 @@ class CornerParameters(_Strict):
     tire_damping: quantity("N*s/m", "c_t: tire vertical damping", ge=0)
 
 
-class Corners(_Strict):
+class Corners(StrictModel):
     """The four corners: front left, front right, rear left, rear right."""
 
     fl: CornerParameters
@@ -203,7 +199,7 @@ class Corners(_Strict):
         return self
 
 
-class EngineParameters(_Strict):
+class EngineParameters(StrictModel):
     """The engine (powertrain) as a rigid body with 6 DOF (paper eqs (9)-(10))."""
 
     mass: quantity("kg", "M_e: engine (powertrain) mass", gt=0)
@@ -240,7 +236,7 @@ class EngineParameters(_Strict):
         return self
 
 
-class CalibrationRecord(_Strict):
+class CalibrationRecord(StrictModel):
     """How a parameter set's mount rates were fitted (written by ``enginemount calibrate``)."""
 
     command: str = Field(description="the command that produced the set")
@@ -252,7 +248,7 @@ class CalibrationRecord(_Strict):
     package_version: str = Field(description="enginemount version that ran the fit")
 
 
-class VehicleParameters(_Strict):
+class VehicleParameters(StrictModel):
     """A full-vehicle parameter set: body, four corners, engine and its mounts."""
 
     name: str = Field(description="name of the set")
@@ -284,7 +280,7 @@ class VehicleParameters(_Strict):
         return self
 
 
-class MountFile(_Strict):
+class MountFile(StrictModel):
     """A standalone mount file: one ``[hydraulic]`` table."""
 
     name: str = Field("", description="name of the mount")
