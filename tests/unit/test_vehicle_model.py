@@ -154,3 +154,60 @@ def test_compiled_mount_forces_match_the_mount_axes(paper) -> None:
         total += forces[m.name]["vehicle"][:, 2]
     outputs = vm.evaluate_outputs(states, p, len(vm.output_names(model)))
     np.testing.assert_allclose(outputs[:, vm.output_names(model).index("transmitted_force_z")], total, rtol=1e-12)
+
+
+@pytest.mark.parametrize("blocked_mount", [None, "rear"])
+def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> None:
+    """The compiled right-hand side against the equations of the module docstring, assembled
+    here in numpy from the model's matrices, the mount component and the crank train: one
+    rubber mount and two hydraulic ones (one of them with a blocked decoupler), a road table
+    and the engine running. Tolerance: both sides sum the same terms in a different order, so
+    they agree to a few ulps of the largest term of each row."""
+    from enginemount.components import crank_train, road
+    from enginemount.components import hydraulic_mount as hem
+
+    mounts = {name: m.model_copy() for name, m in paper.mounts.items()}
+    mounts["left"] = mounts["left"].model_copy(update={"type": "rubber"})
+    if blocked_mount is not None:
+        layout = mounts[blocked_mount]
+        blocked = layout.hydraulic.model_copy(update={"decoupler_mode": "blocked"})
+        mounts[blocked_mount] = layout.model_copy(update={"hydraulic": blocked})
+    vehicle = paper.model_copy(update={"mounts": mounts})
+    model = vm.build_model(vehicle)
+    assert [m.hydraulic for m in model.mounts] == [m.type == "hydraulic" for m in mounts.values()]
+    x, y_corner = model.corner_positions[:, 0], model.corner_positions[:, 1]
+    profiles = road.wheel_profiles(road.SineRoad(amplitude=5e-3, frequency=3.0), x, y_corner, 1.0, 1e-3)
+    omega = 300.0
+    p = vm.pack(model, vm.Inputs(engine_speed=omega, road=profiles))
+    rng = np.random.default_rng(11)
+    n = model.index.n_states
+    minv = np.linalg.inv(model.mass)
+    crank = crank_train.pack(vehicle.engine.crank_train)
+    for t in (0.013, 0.41, 0.77):
+        y = rng.normal(size=n) * vm.state_scales(model) * 0.5
+        q, v = y[:13], y[13:26]
+        force = -model.stiffness @ q - model.damping @ v
+        expected = np.zeros(n)
+        expected[:13] = v
+        for m in model.hydraulic_mounts:
+            a = m.axial
+            states = model.index.fluid[m.name]
+            packed = hem.pack(m.layout.hydraulic)
+            local = np.zeros(hem.N_STATES)
+            mount_y = y[states].copy()
+            hem.derivatives(mount_y, 0, packed, 0, -a @ v, local)
+            expected[states] = local
+            force += a * hem.force(mount_y, 0, packed, 0, -a @ q, -a @ v)
+        shake = np.zeros(6)
+        crank_train.shaking(omega * t, omega, crank, 0, shake)
+        force[:6] += shake
+        for j in range(4):
+            z, zd = road.road_at(t, profiles.t0, profiles.time_step, profiles.displacement, profiles.velocity, j)
+            force[vm.WHEELS[j]] += model.tire_stiffness[j] * z + model.tire_damping[j] * zd
+        expected[13:26] = minv @ force
+        computed = np.zeros(n)
+        vm.rhs(t, y, p, computed)
+        scale = np.abs(minv) @ np.abs(force) + np.abs(expected[13:26])
+        np.testing.assert_array_less(np.abs(computed[13:26] - expected[13:26]), 1e-13 * scale + 1e-300)
+        np.testing.assert_allclose(computed[:13], expected[:13], rtol=0, atol=0)
+        np.testing.assert_allclose(computed[26:], expected[26:], rtol=1e-13, atol=0)
