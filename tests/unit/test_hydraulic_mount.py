@@ -133,3 +133,78 @@ def test_geometry_formulas_reproduce_parameters_md() -> None:
 
 def test_state_scales_positive(default_mount) -> None:
     assert (hem.state_scales(default_mount, 1e-4, 1e-2) > 0).all()
+
+
+def _three_mounts(default_mount):
+    """Three different mounts: the default, a stiffer one with a smaller gap, a blocked one."""
+    other = default_mount.model_copy(
+        update={
+            "rubber_stiffness": 2.5 * default_mount.rubber_stiffness,
+            "decoupler_gap": 0.5 * default_mount.decoupler_gap,
+            "track_inertia": 1.7 * default_mount.track_inertia,
+        }
+    )
+    blocked = default_mount.model_copy(update={"decoupler_mode": "blocked"})
+    return [default_mount, other, blocked]
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    states=st.lists(state_strategy, min_size=3, max_size=3),
+    motion=st.lists(st.tuples(st.floats(-2e-3, 2e-3), st.floats(-0.2, 0.2)), min_size=3, max_size=3),
+)
+def test_bank_equals_one_mount_at_a_time(default_mount, states, motion) -> None:
+    """The vehicle's path (all mounts at once, parameters packed across mounts) computes what
+    the single-mount functions compute, mount by mount. Both evaluate the same per-equation
+    functions; only the compiler's choice of fused multiply-adds may differ, a few ulps."""
+    mounts = _three_mounts(default_mount)
+    n = len(mounts)
+    offset = 7  # the bank sits inside a larger vector, as in the vehicle's
+    p = np.concatenate([np.full(offset, np.nan), hem.pack_bank(mounts)])
+    start = 4
+    y = np.concatenate([np.full(start, np.nan), np.array(states).ravel()])
+    y[start + 2 * hem.N_STATES + hem.QD] = 0.0  # a blocked decoupler does not move
+    y[start + 2 * hem.N_STATES + hem.XD] = 0.0
+    displacement = np.array([m[0] for m in motion])
+    velocity = np.array([m[1] for m in motion])
+    dydt = np.zeros_like(y)
+    forces = np.zeros(n)
+    hem.bank(y, start, n, p, offset, displacement, velocity, dydt, forces)
+    for m, mount in enumerate(mounts):
+        single = hem.pack(mount)
+        np.testing.assert_array_equal(p[offset + m :: n][: hem.N_PARAMETERS], single)
+        local = np.array(states[m])
+        if m == 2:
+            local[hem.QD] = local[hem.XD] = 0.0
+        expected = np.zeros(hem.N_STATES)
+        hem.derivatives(local, 0, single, 0, velocity[m], expected)
+        block = dydt[start + hem.N_STATES * m : start + hem.N_STATES * (m + 1)]
+        np.testing.assert_allclose(block, expected, rtol=1e-14, atol=1e-300)
+        force = hem.force(local, 0, single, 0, displacement[m], velocity[m])
+        assert forces[m] == pytest.approx(force, rel=1e-14, abs=1e-300)
+    assert np.isnan(dydt[:start]).sum() == 0 and (dydt[:start] == 0).all()  # nothing else is touched
+
+
+def test_bank_of_none_and_packing_limits(default_mount) -> None:
+    assert hem.pack_bank([]).size == 0
+    p = hem.pack(default_mount)
+    assert p[hem.INV_C1] == 1.0 / default_mount.upper_chamber_compliance
+    assert p[hem.OPEN] == 1.0 and p[hem.BLOCKED] == 0.0
+    dydt = np.zeros(1)
+    hem.bank(np.zeros(1), 0, 0, p, 0, np.zeros(1), np.zeros(1), dydt, np.zeros(1))
+    assert dydt[0] == 0.0
+
+
+def test_stack_array_is_scratch_of_the_given_size() -> None:
+    from numba import njit
+
+    from enginemount.compiled import non_negative, stack_array
+
+    @njit
+    def triangle(n: int) -> float:
+        scratch = stack_array(8)
+        for i in range(8):
+            scratch[i] = i * non_negative(n)
+        return scratch.sum() + scratch.size
+
+    assert triangle(2) == 2 * 28 + 8

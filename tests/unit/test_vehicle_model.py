@@ -211,3 +211,16 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
         np.testing.assert_array_less(np.abs(computed[13:26] - expected[13:26]), 1e-13 * scale + 1e-300)
         np.testing.assert_allclose(computed[:13], expected[:13], rtol=0, atol=0)
         np.testing.assert_allclose(computed[26:], expected[26:], rtol=1e-13, atol=0)
+
+
+def test_too_many_hydraulic_mounts_is_a_clear_error() -> None:
+    data = _paper_table()
+    template = data["mounts"]["left"]
+    for k in range(vm.MAX_HYDRAULIC_MOUNTS):
+        extra = copy.deepcopy(template)
+        extra["position"] = [f"{0.01 * (k + 1)} m", "0.1 m", "0.05 m"]
+        data["mounts"][f"extra{k}"] = extra
+    vehicle = from_dict(data, "vehicle", origin="v.toml").model
+    with pytest.raises(InputError, match=r"mounts: 19 hydraulic mounts; the compiled model takes at most 16"):
+        vm.build_model(vehicle, "hydraulic")
+    assert vm.build_model(vehicle, "rubber").index.n_states == 26

@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from enginemount.compiled import non_negative, stack_array
 from enginemount.components import corner, crank_train, mount_element, rigid_body, road, sprung_mass
 from enginemount.components import hydraulic_mount as hem
 from enginemount.errors import InputError
@@ -66,16 +67,20 @@ ENGINE = slice(0, 6)
 BODY = slice(6, 9)
 BODY_Z, BODY_RX, BODY_RY = 6, 7, 8
 WHEELS = (9, 10, 11, 12)
-N_COUPLED = 9  # engine and body DOFs: a mount moves only these, and a wheel couples only to the body
 CORNER_NAMES = ("fl", "fr", "rl", "rr")
+#: Most hydraulic mounts a vehicle may have (the compiled mount bank's scratch size).
+MAX_HYDRAULIC_MOUNTS = hem.MAX_BANK
+#: The 13 accelerations are accumulated in a vector of 16 (a whole number of SIMD registers):
+#: every matrix acting on them is packed column by column with this many rows, zero-padded.
+ROWS = 16
 
 # Header of the packed parameter vector: positions of its blocks (stored as floats).
 (
-    H_N_HEM, H_MK, H_UNUSED, H_MOUNTS, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
+    H_N_HEM, H_MK, H_MOUNT_BANK, H_MOUNT_AXIAL, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
     H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES, H_N_MOUNTS, H_OUT_MOUNTS, H_ROAD_SINE,
-) = range(16)  # fmt: skip
-HEADER = 16
-MOUNT_STRIDE = 2 * N_DOF + hem.N_PARAMETERS  # a (13), M^-1 a (13), mount parameters
+    H_MOUNT_GAIN,
+) = range(17)  # fmt: skip
+HEADER = 17
 # per mount, for the outputs: A B (3 x 13), rates (3), damping (3), A (3 x 3), hydraulic index
 OUT_MOUNT_STRIDE = 3 * N_DOF + 3 + 3 + 9 + 1
 ROAD_NONE, ROAD_TABLE, ROAD_SINE = 0, 1, 2
@@ -268,6 +273,11 @@ def build_model(vehicle: VehicleParameters, mounts: str | None = None) -> Vehicl
         kt[j] = data.tire_stiffness
         ct[j] = data.tire_damping
     hydraulic_names = [g.name for g in geometries if g.hydraulic]
+    if len(hydraulic_names) > MAX_HYDRAULIC_MOUNTS:
+        raise InputError(
+            f"mounts: {len(hydraulic_names)} hydraulic mounts; the compiled model takes at most "
+            f"{MAX_HYDRAULIC_MOUNTS} (set the others' type to 'rubber')"
+        )
     fluid = {
         name: slice(2 * N_DOF + hem.N_STATES * i, 2 * N_DOF + hem.N_STATES * (i + 1))
         for i, name in enumerate(hydraulic_names)
@@ -321,8 +331,20 @@ def sine_input(model: VehicleModel, sine: road.SineRoad) -> SineInput:
     return SineInput(sine.amplitude, sine.frequency, phases)  # type: ignore[arg-type]
 
 
+def _columns(matrix: np.ndarray) -> np.ndarray:
+    """A (13, k) matrix packed column by column, each column zero-padded to :data:`ROWS`."""
+    padded = np.zeros((ROWS, matrix.shape[1]))
+    padded[:N_DOF] = matrix
+    return padded.T
+
+
 def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
-    """The packed parameter vector read by :func:`rhs`, :func:`jac` and :func:`output`."""
+    """The packed parameter vector read by :func:`rhs`, :func:`jac` and :func:`output`.
+
+    Matrices that act on the accelerations are stored by columns of :data:`ROWS` entries
+    (:func:`_columns`); the hydraulic mounts' kinematics a_m one after the other, and their
+    parameters as a bank (:func:`hem.pack_bank`).
+    """
     minv = np.linalg.inv(model.mass)
     blocks: list[np.ndarray] = []
     header = np.zeros(HEADER)
@@ -338,21 +360,12 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     hydraulic = model.hydraulic_mounts
     header[H_N_HEM] = len(hydraulic)
     header[H_N_STATES] = model.index.n_states
-    # -[M^-1 K, M^-1 C] (13 x 26): the accelerations of the linear elements are this times y[0:26]
-    add(H_MK, -np.hstack([minv @ model.stiffness, minv @ model.damping]))
-    minv_k = minv @ model.stiffness
-    minv_c = minv @ model.damping
-    for i in range(N_COUPLED, N_DOF):  # the block structure the right-hand side relies on
-        others = [j for j in range(N_DOF) if j != i and not BODY_Z <= j < N_COUPLED]
-        if np.abs(minv_k[i, others]).max() > 0 or np.abs(minv_c[i, others]).max() > 0:
-            raise AssertionError(f"{DOF_NAMES[i]} couples to more than the body; the assembly does not expect it")
-    mount_blocks = []
-    for m in hydraulic:
-        a = m.axial
-        if np.abs(a[N_COUPLED:]).max() > 0 or np.abs((minv @ a)[N_COUPLED:]).max() > 0:
-            raise AssertionError(f"mount {m.name} moves a wheel DOF; the assembly does not expect it")
-        mount_blocks.append(np.concatenate([a, minv @ a, hem.pack(m.layout.hydraulic)]))
-    add(H_MOUNTS, np.concatenate(mount_blocks) if mount_blocks else np.zeros(0))
+    # -[M^-1 K, M^-1 C]: the accelerations of the linear elements are this times y[0:26]
+    add(H_MK, _columns(-np.hstack([minv @ model.stiffness, minv @ model.damping])))
+    axial = np.array([m.axial for m in hydraulic]).reshape(len(hydraulic), N_DOF)
+    add(H_MOUNT_AXIAL, axial)
+    add(H_MOUNT_GAIN, _columns(minv @ axial.T))
+    add(H_MOUNT_BANK, hem.pack_bank([m.layout.hydraulic for m in hydraulic]))
     gz = np.zeros((N_DOF, 4))
     gv = np.zeros((N_DOF, 4))
     for j in range(4):
@@ -360,12 +373,12 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         unit[WHEELS[j]] = 1.0
         gz[:, j] = minv @ unit * model.tire_stiffness[j]
         gv[:, j] = minv @ unit * model.tire_damping[j]
-    add(H_ROAD_GZ, gz)
-    add(H_ROAD_GV, gv)
+    add(H_ROAD_GZ, _columns(gz))
+    add(H_ROAD_GV, _columns(gv))
     table = inputs.road
     header[H_ROAD_MODE] = ROAD_NONE
     add(H_ROAD_TABLE, np.zeros(3))
-    add(H_ROAD_SINE, np.zeros(6 + 2 * N_DOF))
+    add(H_ROAD_SINE, np.zeros(6 + 2 * ROWS))
     if isinstance(table, road.RoadTable):
         header[H_ROAD_MODE] = ROAD_TABLE
         n = table.displacement.shape[0]
@@ -381,8 +394,8 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         a = table.amplitude
         f_sin = a * (gz @ np.cos(phases) - omega * gv @ np.sin(phases))
         f_cos = a * (gz @ np.sin(phases) + omega * gv @ np.cos(phases))
-        add(H_ROAD_SINE, np.concatenate([[a, omega], phases, f_sin, f_cos]))
-    add(H_ENGINE_GAIN, minv[:, 0:6])
+        add(H_ROAD_SINE, np.concatenate([[a, omega], phases, _columns(np.column_stack([f_sin, f_cos])).ravel()]))
+    add(H_ENGINE_GAIN, _columns(minv[:, 0:6]))
     header[H_ENGINE_ON] = 0.0 if inputs.engine_speed is None else 1.0
     header[H_OMEGA] = 0.0 if inputs.engine_speed is None else float(inputs.engine_speed)
     add(H_CRANK, crank_train.pack(model.parameters.engine.crank_train))
@@ -403,87 +416,101 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     return np.concatenate([header, *blocks])
 
 
+@njit(cache=True, inline="always")
+def _entry(p: np.ndarray, k: int) -> int:
+    """The integer stored at p[k] (an offset or a count), as :func:`non_negative`."""
+    return non_negative(int(p[k]))
+
+
+@njit(cache=True, inline="always")
+def _add_column(acc: np.ndarray, p: np.ndarray, column: int, value: float) -> None:
+    """acc[0:ROWS] += value * (the column of ROWS entries packed at p[column]).
+
+    ``column`` comes from :func:`_entry`, so LLVM can drop numba's negative-index handling and
+    turn the loop into a few vector FMAs.
+    """
+    for i in range(ROWS):
+        acc[i] += p[column + i] * value
+
+
 @njit(cache=True)
-def _road_terms(t: float, p: np.ndarray, acc: np.ndarray, o: int) -> None:
-    """Add the tire forces of the road to the accelerations acc[o:o+13]."""
-    gz = int(p[H_ROAD_GZ])
-    gv = int(p[H_ROAD_GV])
+def _road_terms(t: float, p: np.ndarray, acc: np.ndarray) -> None:
+    """Add the tire forces of the road to the accelerations acc[0:ROWS]."""
     if p[H_ROAD_MODE] == ROAD_SINE:
-        sine = int(p[H_ROAD_SINE])
+        sine = _entry(p, H_ROAD_SINE)
         omega = p[sine + 1]
-        sin_t = math.sin(omega * t)
-        cos_t = math.cos(omega * t)
-        for i in range(N_DOF):
-            acc[o + i] += p[sine + 6 + i] * sin_t + p[sine + 6 + N_DOF + i] * cos_t
+        _add_column(acc, p, sine + 6, math.sin(omega * t))
+        _add_column(acc, p, sine + 6 + ROWS, math.cos(omega * t))
         return
-    table = int(p[H_ROAD_TABLE])
+    gz = _entry(p, H_ROAD_GZ)
+    gv = _entry(p, H_ROAD_GV)
+    table = _entry(p, H_ROAD_TABLE)
     t0 = p[table]
     dt = p[table + 1]
-    n = int(p[table + 2])
+    n = _entry(p, table + 2)
     displacement = p[table + 3 : table + 3 + 4 * n].reshape((n, 4))
     velocity = p[table + 3 + 4 * n : table + 3 + 8 * n].reshape((n, 4))
     for j in range(4):
         z, zd = road.road_at(t, t0, dt, displacement, velocity, j)
-        for i in range(N_DOF):
-            acc[o + i] += p[gz + 4 * i + j] * z + p[gv + 4 * i + j] * zd
+        _add_column(acc, p, gz + ROWS * j, z)
+        _add_column(acc, p, gv + ROWS * j, zd)
 
 
 @njit(cache=True, inline="always")
-def _axial_motion(y: np.ndarray, p: np.ndarray, o: int) -> tuple[float, float]:
-    """Compression X_e = -a.q and its rate V_e = -a.v of the hydraulic mount whose block is at o."""
-    xe = 0.0
-    ve = 0.0
-    for j in range(N_COUPLED):
-        xe -= p[o + j] * y[j]
-        ve -= p[o + j] * y[N_DOF + j]
-    return xe, ve
+def _axial_motion(y: np.ndarray, p: np.ndarray, n: int, displacement: np.ndarray, velocity: np.ndarray) -> None:
+    """Compression X_e = -a.q and its rate V_e = -a.v of each of the n hydraulic mounts."""
+    axial = _entry(p, H_MOUNT_AXIAL)
+    for m in range(n):
+        row = axial + N_DOF * m
+        x = 0.0
+        v = 0.0
+        for j in range(N_DOF):
+            x -= p[row + j] * y[j]
+            v -= p[row + j] * y[N_DOF + j]
+        displacement[m] = x
+        velocity[m] = v
 
 
 # Reassociation lets LLVM vectorise the dot products; no NaN/Inf assumptions are made (the
 # integrator relies on seeing non-finite values to reject a step).
-FAST = {"reassoc", "contract"}
+FAST = {"contract"}
 
 
 @njit(RHS_SIGNATURE, cache=True, fastmath=FAST)
 def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
-    """d/dt of the full state (see the module docstring); allocation-free on the road path."""
-    mk = int(p[H_MK])
-    for i in range(N_DOF):
-        dydt[i] = y[N_DOF + i]
-    # the linear elements, -[M^-1 K, M^-1 C] y, by blocks: the engine and body rows (0-8)
-    # couple to every DOF; a wheel row couples only to the body and to its own wheel
-    for i in range(N_COUPLED):
-        s = 0.0
-        row = mk + 2 * N_DOF * i
-        for j in range(2 * N_DOF):
-            s += p[row + j] * y[j]
-        dydt[N_DOF + i] = s
-    for i in range(N_COUPLED, N_DOF):
-        row = mk + 2 * N_DOF * i
-        s = p[row + i] * y[i] + p[row + N_DOF + i] * y[N_DOF + i]
-        for j in range(BODY_Z, N_COUPLED):
-            s += p[row + j] * y[j] + p[row + N_DOF + j] * y[N_DOF + j]
-        dydt[N_DOF + i] = s
-    n_hem = int(p[H_N_HEM])
-    base = int(p[H_MOUNTS])
-    for m in range(n_hem):
-        o = base + MOUNT_STRIDE * m
-        xe, ve = _axial_motion(y, p, o)
-        s = 2 * N_DOF + hem.N_STATES * m
-        hem.derivatives(y, s, p, o + 2 * N_DOF, ve, dydt)
-        force = hem.force(y, s, p, o + 2 * N_DOF, xe, ve)
-        for i in range(N_COUPLED):
-            dydt[N_DOF + i] += p[o + N_DOF + i] * force
+    """d/dt of the full state (see the module docstring); no heap allocation.
+
+    The accelerations are summed in a stack vector of :data:`ROWS`: the linear elements
+    column by column, then each hydraulic mount's force, the road and the engine.
+    """
+    acc = stack_array(ROWS)
+    for i in range(ROWS):
+        acc[i] = 0.0
+    mk = _entry(p, H_MK)
+    for j in range(2 * N_DOF):
+        _add_column(acc, p, mk + ROWS * j, y[j])
+    n_hem = _entry(p, H_N_HEM)
+    if n_hem > 0:
+        displacement = stack_array(MAX_HYDRAULIC_MOUNTS)
+        velocity = stack_array(MAX_HYDRAULIC_MOUNTS)
+        forces = stack_array(MAX_HYDRAULIC_MOUNTS)
+        _axial_motion(y, p, n_hem, displacement, velocity)
+        hem.bank(y, 2 * N_DOF, n_hem, p, _entry(p, H_MOUNT_BANK), displacement, velocity, dydt, forces)
+        gain = _entry(p, H_MOUNT_GAIN)
+        for m in range(n_hem):
+            _add_column(acc, p, gain + ROWS * m, forces[m])
     if p[H_ROAD_MODE] != ROAD_NONE:
-        _road_terms(t, p, dydt, N_DOF)
+        _road_terms(t, p, acc)
     if p[H_ENGINE_ON] != 0.0:
         omega = p[H_OMEGA]
-        shake = np.empty(6)
-        crank_train.shaking(omega * t, omega, p, int(p[H_CRANK]), shake)
-        g = int(p[H_ENGINE_GAIN])
-        for i in range(N_DOF):
-            for k in range(6):
-                dydt[N_DOF + i] += p[g + 6 * i + k] * shake[k]
+        shake = stack_array(6)
+        crank_train.shaking(omega * t, omega, p, _entry(p, H_CRANK), shake)
+        gain = _entry(p, H_ENGINE_GAIN)
+        for k in range(6):
+            _add_column(acc, p, gain + ROWS * k, shake[k])
+    for i in range(N_DOF):
+        dydt[i] = y[N_DOF + i]
+        dydt[N_DOF + i] = acc[i]
 
 
 @njit(JAC_SIGNATURE, cache=True)
@@ -493,33 +520,35 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
     for i in range(n):
         for j in range(n):
             jacobian[i, j] = 0.0
-    mk = int(p[H_MK])
+    mk = _entry(p, H_MK)
     for i in range(N_DOF):
         jacobian[i, N_DOF + i] = 1.0
         for j in range(2 * N_DOF):
-            jacobian[N_DOF + i, j] = p[mk + 2 * N_DOF * i + j]
-    n_hem = int(p[H_N_HEM])
-    base = int(p[H_MOUNTS])
+            jacobian[N_DOF + i, j] = p[mk + ROWS * j + i]
+    n_hem = _entry(p, H_N_HEM)
+    bank = _entry(p, H_MOUNT_BANK)
+    axial = _entry(p, H_MOUNT_AXIAL)
+    gain = _entry(p, H_MOUNT_GAIN)
     grad = np.empty(hem.N_STATES)
     for m in range(n_hem):
-        o = base + MOUNT_STRIDE * m
-        po = o + 2 * N_DOF
+        po = bank + m
         s = 2 * N_DOF + hem.N_STATES * m
-        hem.jacobian(y, s, p, po, jacobian)
-        hem.force_gradient(y, s, p, po, grad)
-        gain = hem.velocity_gain(p, po)
-        k_r = p[po + hem.K_R]
-        c_r = p[po + hem.C_R]
+        hem.jacobian(y, s, p, po, jacobian, n_hem)
+        hem.force_gradient(y, s, p, po, grad, n_hem)
+        velocity_gain = hem.velocity_gain(p, po, n_hem)
+        k_r = p[po + hem.K_R * n_hem]
+        c_r = p[po + hem.C_R * n_hem]
         for i in range(N_DOF):
-            ma = p[o + N_DOF + i]
+            ma = p[gain + ROWS * m + i]
             for j in range(N_DOF):
                 # F_T depends on X_e = -a.q through k_r and on V_e = -a.v through c_r
-                jacobian[N_DOF + i, j] -= ma * k_r * p[o + j]
-                jacobian[N_DOF + i, N_DOF + j] -= ma * c_r * p[o + j]
+                a = p[axial + N_DOF * m + j]
+                jacobian[N_DOF + i, j] -= ma * k_r * a
+                jacobian[N_DOF + i, N_DOF + j] -= ma * c_r * a
             for k in range(hem.N_STATES):
                 jacobian[N_DOF + i, s + k] += ma * grad[k]
         for j in range(N_DOF):
-            jacobian[s + hem.P1, N_DOF + j] = -gain * p[o + j]
+            jacobian[s + hem.P1, N_DOF + j] = -velocity_gain * p[axial + N_DOF * m + j]
 
 
 def output_names(model: VehicleModel) -> list[str]:
@@ -542,16 +571,18 @@ def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     z (``transmitted_force_z``); each hydraulic mount's axial force F_T (see :func:`output_names`)."""
     for i in range(N_DOF):
         out[i] = y[i]
-    n_hem = int(p[H_N_HEM])
-    n_mounts = int(p[H_N_MOUNTS])
-    base = int(p[H_MOUNTS])
+    n_hem = _entry(p, H_N_HEM)
+    n_mounts = _entry(p, H_N_MOUNTS)
+    bank = _entry(p, H_MOUNT_BANK)
     axial_out = N_DOF + 3 * n_mounts + 1
+    displacement = stack_array(MAX_HYDRAULIC_MOUNTS)
+    velocity = stack_array(MAX_HYDRAULIC_MOUNTS)
+    _axial_motion(y, p, n_hem, displacement, velocity)
     for m in range(n_hem):
-        o = base + MOUNT_STRIDE * m
-        xe, ve = _axial_motion(y, p, o)
-        out[axial_out + m] = hem.force(y, 2 * N_DOF + hem.N_STATES * m, p, o + 2 * N_DOF, xe, ve)
+        s = 2 * N_DOF + hem.N_STATES * m
+        out[axial_out + m] = hem.force(y, s, p, bank + m, displacement[m], velocity[m], n_hem)
     total = 0.0
-    ob = int(p[H_OUT_MOUNTS])
+    ob = _entry(p, H_OUT_MOUNTS)
     for m in range(n_mounts):
         o = ob + OUT_MOUNT_STRIDE * m
         local0 = 0.0
