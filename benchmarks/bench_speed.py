@@ -56,17 +56,40 @@ def _call_loop(rhs, y, p, out, count):
     return total
 
 
+def _best_ns(p: np.ndarray, y: np.ndarray, out: np.ndarray, count: int = 50_000, repeat: int = 60) -> float:
+    """Least ns per call over many short runs (the least is the figure least disturbed by other
+    work on a shared machine)."""
+    _call_loop(vm.rhs, y, p, out, 10)
+    best = min(timeit.repeat(lambda: _call_loop(vm.rhs, y, p, out, count), number=1, repeat=repeat))
+    return 1e9 * best / count
+
+
 def rhs_timings(model: vm.VehicleModel) -> dict[str, float]:
-    """ns per call of the compiled right-hand side (called as the integrator calls it) and of numpy."""
+    """ns per call of the compiled right-hand side (called as the integrator calls it) and of numpy.
+
+    Besides the whole call (the road sweep's: 5 mm sine road, engine off), the same call with
+    parts switched off in the packed vector, to say where the time goes: without the road, and
+    without the road and the hydraulic mounts (the linear elements and the call itself).
+    """
     p = vm.pack(model, vm.Inputs(None, vm.SineInput(AMPLITUDE, 5.0, (0.0, 0.0, 0.0, 0.0))))
     y = np.random.default_rng(0).normal(size=model.index.n_states) * vm.state_scales(model) * 0.3
     out = np.zeros_like(y)
-    _call_loop(vm.rhs, y, p, out, 10)
-    count = 500_000
-    best = min(timeit.repeat(lambda: _call_loop(vm.rhs, y, p, out, count), number=1, repeat=5))
+    no_road = p.copy()
+    no_road[vm.H_ROAD_MODE] = vm.ROAD_NONE
+    linear_only = no_road.copy()
+    linear_only[vm.H_N_HEM] = 0
+    whole = _best_ns(p, y, out)
+    without_road = _best_ns(no_road, y, out)
+    linear = _best_ns(linear_only, y, out)
     numpy_model = NumpyVehicle(model, AMPLITUDE, 5.0)
     numpy_best = min(timeit.repeat(lambda: numpy_model.rhs(0.01, y), number=2000, repeat=5)) / 2000
-    return {"rhs_compiled_ns": 1e9 * best / count, "rhs_numpy_ns": 1e9 * numpy_best}
+    return {
+        "rhs_compiled_ns": whole,
+        "rhs_linear_elements_and_call_ns": linear,
+        "rhs_hydraulic_mounts_ns": without_road - linear,
+        "rhs_sine_road_ns": whole - without_road,
+        "rhs_numpy_ns": 1e9 * numpy_best,
+    }
 
 
 def best_naive_method(model: vm.VehicleModel) -> tuple[str, dict[str, float]]:

@@ -70,9 +70,6 @@ WHEELS = (9, 10, 11, 12)
 CORNER_NAMES = ("fl", "fr", "rl", "rr")
 #: Most hydraulic mounts a vehicle may have (the compiled mount bank's scratch size).
 MAX_HYDRAULIC_MOUNTS = hem.MAX_BANK
-#: The 13 accelerations are accumulated in a vector of 16 (a whole number of SIMD registers):
-#: every matrix acting on them is packed column by column with this many rows, zero-padded.
-ROWS = 16
 
 # Header of the packed parameter vector: positions of its blocks (stored as floats).
 (
@@ -332,16 +329,14 @@ def sine_input(model: VehicleModel, sine: road.SineRoad) -> SineInput:
 
 
 def _columns(matrix: np.ndarray) -> np.ndarray:
-    """A (13, k) matrix packed column by column, each column zero-padded to :data:`ROWS`."""
-    padded = np.zeros((ROWS, matrix.shape[1]))
-    padded[:N_DOF] = matrix
-    return padded.T
+    """A (13, k) matrix packed column by column (what :func:`_add_column` reads)."""
+    return np.ascontiguousarray(matrix.T)
 
 
 def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     """The packed parameter vector read by :func:`rhs`, :func:`jac` and :func:`output`.
 
-    Matrices that act on the accelerations are stored by columns of :data:`ROWS` entries
+    Matrices that act on the accelerations are stored column by column
     (:func:`_columns`); the hydraulic mounts' kinematics a_m one after the other, and their
     parameters as a bank (:func:`hem.pack_bank`).
     """
@@ -378,7 +373,7 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     table = inputs.road
     header[H_ROAD_MODE] = ROAD_NONE
     add(H_ROAD_TABLE, np.zeros(3))
-    add(H_ROAD_SINE, np.zeros(6 + 2 * ROWS))
+    add(H_ROAD_SINE, np.zeros(6 + 2 * N_DOF))
     if isinstance(table, road.RoadTable):
         header[H_ROAD_MODE] = ROAD_TABLE
         n = table.displacement.shape[0]
@@ -424,23 +419,23 @@ def _entry(p: np.ndarray, k: int) -> int:
 
 @njit(cache=True, inline="always")
 def _add_column(acc: np.ndarray, p: np.ndarray, column: int, value: float) -> None:
-    """acc[0:ROWS] += value * (the column of ROWS entries packed at p[column]).
+    """acc[0:13] += value * (the column of 13 entries packed at p[column]).
 
     ``column`` comes from :func:`_entry`, so LLVM can drop numba's negative-index handling and
     turn the loop into a few vector FMAs.
     """
-    for i in range(ROWS):
+    for i in range(N_DOF):
         acc[i] += p[column + i] * value
 
 
 @njit(cache=True)
 def _road_terms(t: float, p: np.ndarray, acc: np.ndarray) -> None:
-    """Add the tire forces of the road to the accelerations acc[0:ROWS]."""
+    """Add the tire forces of the road to the accelerations acc[0:13]."""
     if p[H_ROAD_MODE] == ROAD_SINE:
         sine = _entry(p, H_ROAD_SINE)
         omega = p[sine + 1]
         _add_column(acc, p, sine + 6, math.sin(omega * t))
-        _add_column(acc, p, sine + 6 + ROWS, math.cos(omega * t))
+        _add_column(acc, p, sine + 6 + N_DOF, math.cos(omega * t))
         return
     gz = _entry(p, H_ROAD_GZ)
     gv = _entry(p, H_ROAD_GV)
@@ -452,8 +447,8 @@ def _road_terms(t: float, p: np.ndarray, acc: np.ndarray) -> None:
     velocity = p[table + 3 + 4 * n : table + 3 + 8 * n].reshape((n, 4))
     for j in range(4):
         z, zd = road.road_at(t, t0, dt, displacement, velocity, j)
-        _add_column(acc, p, gz + ROWS * j, z)
-        _add_column(acc, p, gv + ROWS * j, zd)
+        _add_column(acc, p, gz + N_DOF * j, z)
+        _add_column(acc, p, gv + N_DOF * j, zd)
 
 
 @njit(cache=True, inline="always")
@@ -471,7 +466,8 @@ def _axial_motion(y: np.ndarray, p: np.ndarray, n: int, displacement: np.ndarray
         velocity[m] = v
 
 
-# Reassociation lets LLVM vectorise the dot products; no NaN/Inf assumptions are made (the
+# Multiply-adds are fused; nothing is reassociated (that made LLVM vectorise the column sums
+# across columns with gathers, which is slower) and no NaN/Inf assumptions are made (the
 # integrator relies on seeing non-finite values to reject a step).
 FAST = {"contract"}
 
@@ -480,15 +476,15 @@ FAST = {"contract"}
 def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
     """d/dt of the full state (see the module docstring); no heap allocation.
 
-    The accelerations are summed in a stack vector of :data:`ROWS`: the linear elements
+    The accelerations are summed in a stack vector of 13: the linear elements
     column by column, then each hydraulic mount's force, the road and the engine.
     """
-    acc = stack_array(ROWS)
-    for i in range(ROWS):
+    acc = stack_array(N_DOF)
+    for i in range(N_DOF):
         acc[i] = 0.0
     mk = _entry(p, H_MK)
     for j in range(2 * N_DOF):
-        _add_column(acc, p, mk + ROWS * j, y[j])
+        _add_column(acc, p, mk + N_DOF * j, y[j])
     n_hem = _entry(p, H_N_HEM)
     if n_hem > 0:
         displacement = stack_array(MAX_HYDRAULIC_MOUNTS)
@@ -498,7 +494,7 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         hem.bank(y, 2 * N_DOF, n_hem, p, _entry(p, H_MOUNT_BANK), displacement, velocity, dydt, forces)
         gain = _entry(p, H_MOUNT_GAIN)
         for m in range(n_hem):
-            _add_column(acc, p, gain + ROWS * m, forces[m])
+            _add_column(acc, p, gain + N_DOF * m, forces[m])
     if p[H_ROAD_MODE] != ROAD_NONE:
         _road_terms(t, p, acc)
     if p[H_ENGINE_ON] != 0.0:
@@ -507,7 +503,7 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         crank_train.shaking(omega * t, omega, p, _entry(p, H_CRANK), shake)
         gain = _entry(p, H_ENGINE_GAIN)
         for k in range(6):
-            _add_column(acc, p, gain + ROWS * k, shake[k])
+            _add_column(acc, p, gain + N_DOF * k, shake[k])
     for i in range(N_DOF):
         dydt[i] = y[N_DOF + i]
         dydt[N_DOF + i] = acc[i]
@@ -524,7 +520,7 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
     for i in range(N_DOF):
         jacobian[i, N_DOF + i] = 1.0
         for j in range(2 * N_DOF):
-            jacobian[N_DOF + i, j] = p[mk + ROWS * j + i]
+            jacobian[N_DOF + i, j] = p[mk + N_DOF * j + i]
     n_hem = _entry(p, H_N_HEM)
     bank = _entry(p, H_MOUNT_BANK)
     axial = _entry(p, H_MOUNT_AXIAL)
@@ -539,7 +535,7 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
         k_r = p[po + hem.K_R * n_hem]
         c_r = p[po + hem.C_R * n_hem]
         for i in range(N_DOF):
-            ma = p[gain + ROWS * m + i]
+            ma = p[gain + N_DOF * m + i]
             for j in range(N_DOF):
                 # F_T depends on X_e = -a.q through k_r and on V_e = -a.v through c_r
                 a = p[axial + N_DOF * m + j]
