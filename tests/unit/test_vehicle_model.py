@@ -183,10 +183,12 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
     n = model.index.n_states
     minv = np.linalg.inv(model.mass)
     crank = crank_train.pack(vehicle.engine.crank_train)
+    names = vm.output_names(model)
     for t in (0.013, 0.41, 0.77):
         y = rng.normal(size=n) * vm.state_scales(model) * 0.5
         q, v = y[:13], y[13:26]
         force = -model.stiffness @ q - model.damping @ v
+        axial_force = {}
         expected = np.zeros(n)
         expected[:13] = v
         for m in model.hydraulic_mounts:
@@ -197,7 +199,8 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
             mount_y = y[states].copy()
             hem.derivatives(mount_y, 0, packed, 0, -a @ v, local)
             expected[states] = local
-            force += a * hem.force(mount_y, 0, packed, 0, -a @ q, -a @ v)
+            axial_force[m.name] = hem.force(mount_y, 0, packed, 0, -a @ q, -a @ v)
+            force += a * axial_force[m.name]
         shake = np.zeros(6)
         crank_train.shaking(omega * t, omega, crank, 0, shake)
         force[:6] += shake
@@ -211,6 +214,9 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
         np.testing.assert_array_less(np.abs(computed[13:26] - expected[13:26]), 1e-13 * scale + 1e-300)
         np.testing.assert_allclose(computed[:13], expected[:13], rtol=0, atol=0)
         np.testing.assert_allclose(computed[26:], expected[26:], rtol=1e-13, atol=0)
+        outputs = vm.evaluate_outputs(y[None, :], p, len(names))[0]
+        for name, value in axial_force.items():
+            assert outputs[names.index(f"axial_force_{name}")] == pytest.approx(value, rel=1e-13)
 
 
 def test_too_many_hydraulic_mounts_is_a_clear_error() -> None:
