@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from enginemount.components import hydraulic_mount as hem
@@ -153,10 +153,13 @@ def _three_mounts(default_mount):
     states=st.lists(state_strategy, min_size=3, max_size=3),
     motion=st.lists(st.tuples(st.floats(-2e-3, 2e-3), st.floats(-0.2, 0.2)), min_size=3, max_size=3),
 )
+# the blocked mount's force -3 A_p + 3 A_p: exactly 0 unfused, one rounding of A_p * 3 fused
+@example(states=[(0.0,) * 5, (0.0,) * 5, (0.0, 3.0, 0.0, 0.0, 0.0)], motion=[(0.0, 0.0)] * 3)
 def test_bank_equals_one_mount_at_a_time(default_mount, states, motion) -> None:
     """The vehicle's path (all mounts at once, parameters packed across mounts) computes what
     the single-mount functions compute, mount by mount. Both evaluate the same per-equation
-    functions; only the compiler's choice of fused multiply-adds may differ, a few ulps."""
+    functions; only the compiler's choice of fused multiply-adds may differ, by a few ulps of
+    the terms summed (the bound: 1e-14, about 45 ulps, of the sum of the terms' magnitudes)."""
     mounts = _three_mounts(default_mount)
     n = len(mounts)
     offset = 7  # the bank sits inside a larger vector, as in the vehicle's
@@ -173,15 +176,31 @@ def test_bank_equals_one_mount_at_a_time(default_mount, states, motion) -> None:
     for m, mount in enumerate(mounts):
         single = hem.pack(mount)
         np.testing.assert_array_equal(p[offset + m :: n][: hem.N_PARAMETERS], single)
-        local = np.array(states[m])
-        if m == 2:
-            local[hem.QD] = local[hem.XD] = 0.0
+        local = y[start + hem.N_STATES * m : start + hem.N_STATES * (m + 1)].copy()
         expected = np.zeros(hem.N_STATES)
         hem.derivatives(local, 0, single, 0, velocity[m], expected)
+        p1, p2, q_i, q_d, _ = np.abs(local)
+        signed_dp = local[hem.P1] - local[hem.P2]
+        dp = abs(signed_dp)
+        terms = np.array(
+            [
+                (mount.pumping_area * abs(velocity[m]) + q_i + q_d) / mount.upper_chamber_compliance,
+                (q_i + q_d) / mount.lower_chamber_compliance,
+                (dp + abs(signed_dp - mount.track_inertia * expected[hem.QI])) / mount.track_inertia,
+                (dp + abs(signed_dp - mount.decoupler_inertia * expected[hem.QD])) / mount.decoupler_inertia,
+                q_d / mount.decoupler_area,
+            ]
+        )
         block = dydt[start + hem.N_STATES * m : start + hem.N_STATES * (m + 1)]
-        np.testing.assert_allclose(block, expected, rtol=1e-14, atol=1e-300)
+        np.testing.assert_array_less(np.abs(block - expected), 1e-14 * terms + 1e-300)
         force = hem.force(local, 0, single, 0, displacement[m], velocity[m])
-        assert forces[m] == pytest.approx(force, rel=1e-14, abs=1e-300)
+        force_terms = (
+            mount.rubber_stiffness * abs(displacement[m])
+            + mount.rubber_damping * abs(velocity[m])
+            + 2 * mount.pumping_area * (p1 + p2)
+            + mount.decoupler_area * (mount.decoupler_resistance + mount.decoupler_turbulent_resistance * q_d) * q_d
+        )
+        assert abs(forces[m] - force) <= 1e-14 * force_terms + 1e-300
     assert np.isnan(dydt[:start]).sum() == 0 and (dydt[:start] == 0).all()  # nothing else is touched
 
 
