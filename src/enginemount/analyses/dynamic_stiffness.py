@@ -24,7 +24,6 @@ internal states, so its K* = k_r + i 2 pi f c_r exactly.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
@@ -33,6 +32,7 @@ import numpy as np
 import xarray as xr
 
 from enginemount import __version__
+from enginemount.analyses.inputs import distinct_positive, worker_count
 from enginemount.components import hydraulic_mount as hem
 from enginemount.components import rubber_mount
 from enginemount.errors import InputError
@@ -102,24 +102,11 @@ def _run_point(
 
 
 def _check_inputs(amplitudes: Sequence[float], frequencies: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-    a = np.asarray(amplitudes, dtype=float)
-    f = np.asarray(frequencies, dtype=float)
-    if a.ndim != 1 or a.size == 0:
-        raise InputError("amplitude: give at least one amplitude")
-    if f.ndim != 1 or f.size == 0:
-        raise InputError("frequency: give at least one frequency")
+    a = distinct_positive(amplitudes, "amplitude", "m")
+    f = distinct_positive(frequencies, "frequency", "Hz")
     for value in a.tolist():
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"amplitude = {value!r} m: must be a finite number > 0")
         if value > 0.05:
             raise InputError(f"amplitude = {value!r} m: must be at most 0.05 m (50 mm); a mount's travel is a few mm")
-    for value in f.tolist():
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"frequency = {value!r} Hz: must be a finite number > 0")
-    if len(set(a.tolist())) != a.size:
-        raise InputError(f"amplitude: {a.tolist()} repeats a value; give each amplitude once")
-    if len(set(f.tolist())) != f.size:
-        raise InputError(f"frequency: {f.tolist()} repeats a value; give each frequency once")
     return a, f
 
 
@@ -194,8 +181,7 @@ def dynamic_stiffness(
         return results
 
     results: list[PointResult] = []
-    n_workers = max(1, min(workers or os.cpu_count() or 1, len(tasks)))
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:
+    with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
         for chunk in pool.map(run_task, tasks):
             results.extend(chunk)
             done += len(chunk)

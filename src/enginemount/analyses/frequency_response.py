@@ -26,7 +26,6 @@ and a point whose solver fails is kept as missing with its reason.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
@@ -36,6 +35,7 @@ import numpy as np
 import xarray as xr
 
 from enginemount import __version__
+from enginemount.analyses.inputs import distinct_positive, worker_count
 from enginemount.components import crank_train
 from enginemount.errors import InputError
 from enginemount.model import vehicle as vm
@@ -76,18 +76,6 @@ def _check_mount_types(mount_types: Sequence[str]) -> tuple[str, ...]:
     if len(set(types)) != len(types):
         raise InputError(f"mount types {list(types)}: each at most once")
     return types
-
-
-def _check_frequencies(frequencies: Sequence[float], what: str, unit: str) -> np.ndarray:
-    f = np.asarray(frequencies, dtype=float)
-    if f.ndim != 1 or f.size == 0:
-        raise InputError(f"{what}: give at least one value")
-    for value in f.tolist():
-        if not (math.isfinite(value) and value > 0):
-            raise InputError(f"{what} = {value!r} {unit}: must be a finite number > 0")
-    if len(set(f.tolist())) != f.size:
-        raise InputError(f"{what}: {f.tolist()} repeats a value")
-    return f
 
 
 def _output_matrix(model: vm.VehicleModel, p: np.ndarray) -> np.ndarray:
@@ -256,7 +244,7 @@ def road_sweep(
         ``period_multiple`` per point; failures listed in the attribute ``failures``.
     """
     types = _check_mount_types(mount_types)
-    f = _check_frequencies(frequencies, "frequency", "Hz")
+    f = distinct_positive(frequencies, "frequency", "Hz")
     if not (math.isfinite(amplitude) and amplitude > 0):
         raise InputError(f"amplitude = {amplitude!r} m: must be a finite number > 0")
     if road_phase not in ("in-phase", "wheelbase-delay"):
@@ -331,7 +319,6 @@ def _run_points(
         progress(done, total)
     if not todo:
         return
-    n_workers = max(1, min(workers or os.cpu_count() or 1, len(todo)))
 
     def task(key: tuple[str, float]) -> tuple[tuple[str, float], dict[str, Any]]:
         try:
@@ -340,7 +327,7 @@ def _run_points(
             return key, {"ok": False, "message": f"{type(exc).__name__}: {exc}", "periods": 0, "period_multiple": 0,
                          "steps": 0, "re": None, "im": None, "spectrum": None}  # fmt: skip
 
-    with ThreadPoolExecutor(max_workers=n_workers) as pool:
+    with ThreadPoolExecutor(max_workers=worker_count(workers, len(todo))) as pool:
         for key, record in pool.map(task, todo):
             results[key] = record
             if store is not None:
@@ -480,7 +467,7 @@ def engine_sweep(
     model has no gas-pressure torque, whose four-stroke cycle would produce them).
     """
     types = _check_mount_types(mount_types)
-    rpm = _check_frequencies(speeds_rpm, "engine speed", "rpm")
+    rpm = distinct_positive(speeds_rpm, "engine speed", "rpm")
     if method not in ("time", "linear"):
         raise InputError(f"method {method!r}: must be time or linear")
     speeds = rpm * math.pi / 30.0
