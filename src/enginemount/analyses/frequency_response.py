@@ -78,6 +78,21 @@ def _check_mount_types(mount_types: Sequence[str]) -> tuple[str, ...]:
     return types
 
 
+def _check_method(method: str) -> None:
+    if method not in ("time", "linear"):
+        raise InputError(f"method {method!r}: must be time or linear")
+
+
+def _provenance(settings: SweepSettings, vehicle: VehicleParameters, parameters_json: str | None) -> dict[str, str]:
+    """The attributes that say how a sweep was computed and on what (both sweeps write them)."""
+    return {
+        "settings": str(asdict(settings.steady_state)),
+        "initial_state": "each point from rest at the static equilibrium, fluid states zero",
+        "parameters": parameters_json or vehicle.model_dump_json(),
+        "enginemount_version": __version__,
+    }
+
+
 def _output_matrix(model: vm.VehicleModel, p: np.ndarray) -> np.ndarray:
     """d(output)/d(state) at the static state by central differences.
 
@@ -251,8 +266,7 @@ def road_sweep(
         raise InputError(f"road phase {road_phase!r}: must be in-phase or wheelbase-delay")
     if road_phase == "wheelbase-delay" and not (vehicle_speed is not None and vehicle_speed > 0):
         raise InputError(f"vehicle speed = {vehicle_speed!r} m/s: the wheelbase delay needs a speed > 0")
-    if method not in ("time", "linear"):
-        raise InputError(f"method {method!r}: must be time or linear")
+    _check_method(method)
     settings = settings or SweepSettings()
     sweep = RoadSweep(amplitude, road_phase, vehicle_speed if road_phase == "wheelbase-delay" else None, method)
     models = {kind: vm.build_model(vehicle, kind) for kind in types}
@@ -271,10 +285,7 @@ def road_sweep(
             "road_amplitude_m": amplitude,
             "road_phase": road_phase,
             "vehicle_speed_m_s": float("nan") if sweep.vehicle_speed is None else sweep.vehicle_speed,
-            "settings": str(asdict(settings.steady_state)),
-            "initial_state": "each point from rest at the static equilibrium, fluid states zero",
-            "parameters": parameters_json or vehicle.model_dump_json(),
-            "enginemount_version": __version__,
+            **_provenance(settings, vehicle, parameters_json),
         }
     )
     return dataset
@@ -468,8 +479,7 @@ def engine_sweep(
     """
     types = _check_mount_types(mount_types)
     rpm = distinct_positive(speeds_rpm, "engine speed", "rpm")
-    if method not in ("time", "linear"):
-        raise InputError(f"method {method!r}: must be time or linear")
+    _check_method(method)
     speeds = rpm * math.pi / 30.0
     settings = settings or SweepSettings()
     models = {kind: vm.build_model(vehicle, kind) for kind in types}
@@ -486,10 +496,7 @@ def engine_sweep(
             "title": "steady-state response to the engine's shaking forces",
             "sweep": "engine",
             "method": method,
-            "settings": str(asdict(settings.steady_state)),
-            "initial_state": "each point from rest at the static equilibrium, fluid states zero",
-            "parameters": parameters_json or vehicle.model_dump_json(),
-            "enginemount_version": __version__,
+            **_provenance(settings, vehicle, parameters_json),
         }
     )
     return dataset
