@@ -9,6 +9,7 @@ status 3, with the other points written.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from collections.abc import Callable
 from typing import Any
@@ -57,6 +58,17 @@ def main() -> None:
     Quantities take units ("5 mm", "3000 rpm", "2 kN/m"); a bare number is in the unit the
     option's help names.
     """
+
+
+# Options that several commands declare alike (each use makes its own click.Option).
+_vehicle_option = click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper.")
+_mount_type_option = click.option(
+    "--mounts",
+    type=click.Choice(["hydraulic", "rubber"]),
+    default=None,
+    help="Mount type for every mount (default: each mount's own).",
+)
+_workers_option = click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
 
 
 @main.command("params")
@@ -193,7 +205,7 @@ def schema_command(kind: str, out: str | None) -> None:
     type=int,
     help="Periods after which a point without a steady state is declared failed.",
 )
-@click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
+@_workers_option
 @click.option("--quiet", is_flag=True, help="No progress bar and no table.")
 @_guard
 def mount_stiffness_command(
@@ -293,7 +305,7 @@ def mount_stiffness_command(
 
 
 def _frequency_list(text: str, unit: str) -> list[float]:
-    factors = {"rad/s": 1.0, "hz": 2 * 3.141592653589793}
+    factors = {"rad/s": 1.0, "hz": 2 * math.pi}
     if unit.lower() not in factors:
         raise InputError(f"--unit = {unit!r}: must be rad/s or Hz")
     values = []
@@ -310,13 +322,8 @@ def _frequency_list(text: str, unit: str) -> list[float]:
 
 
 @main.command("modes")
-@click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper.")
-@click.option(
-    "--mounts",
-    type=click.Choice(["hydraulic", "rubber"]),
-    default=None,
-    help="Mount type for every mount (default: each mount's own).",
-)
+@_vehicle_option
+@_mount_type_option
 @click.option(
     "--csv",
     "csv_path",
@@ -453,13 +460,8 @@ def calibrate_command(
 
 
 @main.command("simulate")
-@click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper.")
-@click.option(
-    "--mounts",
-    type=click.Choice(["hydraulic", "rubber"]),
-    default=None,
-    help="Mount type for every mount (default: each mount's own).",
-)
+@_vehicle_option
+@_mount_type_option
 @click.option(
     "--engine-speed",
     default=None,
@@ -660,7 +662,7 @@ def _grid(low_text: str, high_text: str, points: int, spacing: str, unit: str, l
 
 def _rpm(text: str, option: str) -> float:
     value = _quantity(text if not _bare(text) else f"{text} rpm", "rad/s", option)
-    return value * 30.0 / 3.141592653589793
+    return value * 30.0 / math.pi
 
 
 def _progress_bar() -> Any:
@@ -757,7 +759,7 @@ def sweep_group() -> None:
 
 
 _common_sweep_options = [
-    click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper."),
+    _vehicle_option,
     click.option(
         "--mounts", "mounts", default="hydraulic,rubber", show_default=True, help="Mount types, comma-separated."
     ),
@@ -767,7 +769,7 @@ _common_sweep_options = [
                  help="time: nonlinear model to periodic steady state; linear: linearised, frequency domain."),
     click.option("--out", "out", required=True, metavar="DIR", help="Folder for sweep.nc, sweep.csv and figures."),
     click.option("--resume", is_flag=True, help="Complete an interrupted sweep in DIR without recomputing its points."),
-    click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores)."),
+    _workers_option,
     click.option("--quiet", is_flag=True, help="No progress bar."),
     click.option("--tolerance", default=1e-4, show_default=True, type=float,
                  help="Steady-state tolerance (estimated remaining relative change)."),
@@ -896,10 +898,10 @@ def sweep_engine_command(
 @click.option(
     "--out", "out", required=True, metavar="DIR", help="Folder for report.html, sweep.nc, sweep.csv and figures."
 )
-@click.option("--vehicle", default=None, metavar="NAME|FILE", help="Vehicle set. Default: paper.")
+@_vehicle_option
 @click.option("--points", default=30, show_default=True, type=int, help="Road frequencies (log-spaced, 0.5-30 Hz).")
 @click.option("--resume", is_flag=True, help="Complete an interrupted run in DIR without recomputing its sweep points.")
-@click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
+@_workers_option
 @click.option("--quiet", is_flag=True, help="No progress bar.")
 @_guard
 def reproduce_command(
