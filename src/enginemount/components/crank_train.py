@@ -119,7 +119,8 @@ Packed parameter vector
     [CRANK_RADIUS, ROD_LENGTH, RECIPROCATING_MASS, ROTATING_MASS, COUNTERWEIGHT_UNBALANCE,
      CRANK_AXIS (3), REFERENCE_AXIS e_0 (3), QUADRATURE_AXIS e_1 (3), CRANK_ORIGIN (3),
      CYLINDER_COUNT, BALANCE_SHAFT_COUNT]                               HEADER_SIZE = 19 values
-    then per cylinder   [BANK_ANGLE, CRANK_PHASE, CYLINDER_AXIAL_POSITION]      CYLINDER_SIZE = 3
+    then per cylinder   [BANK_ANGLE, CRANK_PHASE, CYLINDER_AXIAL_POSITION,
+                         BANK_COSINE, BANK_SINE]                        CYLINDER_SIZE = 5
     then per shaft      [SHAFT_ORDER, SHAFT_UNBALANCE, SHAFT_PHASE, SHAFT_SENSE,
                          SHAFT_AXIAL_POSITION]                          BALANCE_SHAFT_SIZE = 5
 
@@ -134,6 +135,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
+
+from enginemount.compiled import non_negative
 
 if TYPE_CHECKING:
     from enginemount.params.crank_train import CrankTrainParameters
@@ -156,7 +159,10 @@ HEADER_SIZE = 19
 BANK_ANGLE = 0
 CRANK_PHASE = 1
 CYLINDER_AXIAL_POSITION = 2
-CYLINDER_SIZE = 3
+#: cos and sin of the bank angle, computed once when packing.
+BANK_COSINE = 3
+BANK_SINE = 4
+CYLINDER_SIZE = 5
 
 #: Offsets inside one balance shaft's record.
 SHAFT_ORDER = 0
@@ -232,6 +238,8 @@ def pack(parameters: CrankTrainParameters) -> np.ndarray:
         out[start + BANK_ANGLE] = cylinder.bank_angle
         out[start + CRANK_PHASE] = cylinder.crank_phase
         out[start + CYLINDER_AXIAL_POSITION] = cylinder.axial_position
+        out[start + BANK_COSINE] = math.cos(cylinder.bank_angle)
+        out[start + BANK_SINE] = math.sin(cylinder.bank_angle)
         start += CYLINDER_SIZE
     for shaft in parameters.balance_shafts:
         out[start + SHAFT_ORDER] = shaft.order
@@ -302,6 +310,7 @@ def shaking(theta: float, omega: float, p: np.ndarray, o: int, out: np.ndarray) 
         Output, at least 6 long: out[0:3] force [N], out[3:6] moment about the engine centre
         of mass [N m], vehicle axes. Overwritten.
     """
+    o = non_negative(o)
     radius = p[o + CRANK_RADIUS]
     rod = p[o + ROD_LENGTH]
     reciprocating = p[o + RECIPROCATING_MASS]
@@ -325,8 +334,8 @@ def shaking(theta: float, omega: float, p: np.ndarray, o: int, out: np.ndarray) 
         _, slope, curvature = piston_kinematics(pin - bank, radius, rod)
         piston = -reciprocating * omega2 * curvature  # F_p,i along e_c,i
         torque += piston * slope  # T_i, received by the crank
-        along = piston * math.cos(bank)
-        across = piston * math.sin(bank)
+        along = piston * p[start + BANK_COSINE]
+        across = piston * p[start + BANK_SINE]
         pin_along = radial * math.cos(pin)
         pin_across = radial * math.sin(pin)
         _add_force(
