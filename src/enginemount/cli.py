@@ -957,5 +957,8 @@ def _print_rows(columns: list[str], rows: list[dict[str, Any]], name: str, origi
         click.echo("  ".join(f"{row[c]:>18.6g}" if isinstance(row[c], float) else f"{row[c]:>18}" for c in columns))
 
 
+# Commands kept in their own modules register themselves on ``main`` when imported.
+from enginemount.commands import fit_mount, tune_mount  # noqa: E402, F401
+
 if __name__ == "__main__":  # pragma: no cover
     main()

@@ -29,8 +29,9 @@ import scipy.optimize
 from enginemount import __version__
 from enginemount.errors import InputError
 from enginemount.model.vehicle import N_DOF, build_model
-from enginemount.params.loading import ParameterSet, from_dict, locate
+from enginemount.params.loading import ParameterSet, locate
 from enginemount.params.schema import VehicleParameters
+from enginemount.params.writing import write_parameter_file
 from enginemount.solvers.modal import kinetic_energy_fractions, undamped_modes
 from enginemount.units import to_si
 
@@ -176,14 +177,10 @@ def _plain(value: Any) -> Any:
 
 def write_calibrated(table: dict[str, Any], out: str | Path) -> ParameterSet:
     """Validate the calibrated table and write it as TOML (atomically); returns the loaded set."""
-    import tomli_w
-
-    from enginemount.results.io import atomic_path
-
-    loaded = from_dict(table, "vehicle", origin=str(out))
-    with atomic_path(out) as temporary:
-        temporary.write_text(
-            "# Written by enginemount calibrate: the base set with fitted mount rates.\n"
-            "# Do not edit the rates by hand; rerun the command recorded in [calibration].\n" + tomli_w.dumps(table)
-        )
-    return loaded
+    return write_parameter_file(
+        table,
+        "vehicle",
+        out,
+        "Written by enginemount calibrate: the base set with fitted mount rates.\n"
+        "Do not edit the rates by hand; rerun the command recorded in [calibration].",
+    )

@@ -1,0 +1,1 @@
+"""The ``enginemount fit-mount`` command (to be written)."""

@@ -1,0 +1,1 @@
+"""The ``enginemount tune-mount`` command (to be written)."""
