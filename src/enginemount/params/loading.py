@@ -355,9 +355,15 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
         collector.validation(exc, model_cls, "", data)
     collector.raise_if_any()
     assert model is not None
+    records = {
+        "calibration.": "record of the fit, written by enginemount calibrate",
+        "tuning.": "record of the tuning, written by enginemount tune-mount",
+        "identification.": "record of the identification, written by enginemount fit-mount",
+    }
     for path, _, _ in iter_leaves(model):
-        if path.startswith("calibration.") and path not in sources:
-            derived[path] = "record of the fit, written by enginemount calibrate"
+        for prefix, note in records.items():
+            if path.startswith(prefix) and path not in sources:
+                derived[path] = note
     return ParameterSet(model=model, origin=origin, sources=sources, derived=derived)
 
 

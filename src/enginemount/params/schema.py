@@ -280,9 +280,42 @@ class VehicleParameters(StrictModel):
         return self
 
 
+class MountTuningRecord(StrictModel):
+    """How a mount file's parameters were tuned to targets (written by ``enginemount tune-mount``)."""
+
+    command: str = Field(description="the command that produced the file")
+    base: str = Field(description="the mount the tuning started from")
+    targets: dict[str, float] = Field(
+        description="the targets by name, SI (e.g. peak_frequency [Hz], peak_loss_angle [deg], decouple_below [m])"
+    )
+    reached: dict[str, float] = Field(description="what the tuned mount gives on the rig, by the same names")
+    adjusted: list[str] = Field(description="the parameters the tuning adjusted (field names)")
+    package_version: str = Field(description="enginemount version that ran the tuning")
+
+
+class MountIdentificationRecord(StrictModel):
+    """How a mount file's parameters were identified from test data (written by ``enginemount fit-mount``)."""
+
+    command: str = Field(description="the command that produced the file")
+    base: str = Field(description="the mount the fit started from")
+    data: str = Field(description="the measured data file")
+    points: int = Field(description="number of measured points fitted", ge=0)
+    fitted: list[str] = Field(description="the parameters fitted (field names)")
+    relative_standard_error: dict[str, float] = Field(
+        description="per fitted parameter, its standard error relative to its value (from the fit's Jacobian)"
+    )
+    unidentifiable: list[str] = Field(description="fitted parameters the data cannot tell apart or determine")
+    rms_residual: quantity("", "root-mean-square weighted residual of the fit", ge=0)
+    package_version: str = Field(description="enginemount version that ran the fit")
+
+
 class MountFile(StrictModel):
     """A standalone mount file: one ``[hydraulic]`` table."""
 
     name: str = Field("", description="name of the mount")
     description: str = Field("", description="what the mount is and where it comes from")
     hydraulic: HydraulicMountParameters
+    tuning: MountTuningRecord | None = Field(None, description="present when the mount was tuned (tune-mount)")
+    identification: MountIdentificationRecord | None = Field(
+        None, description="present when the mount was identified from test data (fit-mount)"
+    )
