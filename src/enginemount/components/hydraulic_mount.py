@@ -457,3 +457,56 @@ def lumped_from_geometry(
         / (decoupler_hole_count * math.pi * decoupler_hole_diameter**4),
         "decoupler_turbulent_resistance": fluid_density * decoupler_loss_coefficient / (2.0 * hole_area**2),
     }
+
+
+#: Sizing by similarity (``docs/hydraulic-mount.md``, "Sizing a mount to its rate"): the power
+#: of the scale factor s = k_w / k_r(base) by which each lumped parameter is multiplied. Every
+#: pressure scales by s, so the compliances (volume per pressure) divide by it, and every
+#: inertance and resistance (pressure per flow, or per flow rate, or per flow squared) and the
+#: pressure scale P0 multiply by it; flows, positions, areas, X0, X1, Q0 and the gap stay.
+#: The rubber part (k_r, c_r) is the mount's own and is not in this table.
+SIMILARITY_EXPONENTS: dict[str, int] = {
+    "upper_chamber_compliance": -1,
+    "lower_chamber_compliance": -1,
+    "track_inertia": 1,
+    "track_resistance": 1,
+    "track_turbulent_resistance": 1,
+    "decoupler_inertia": 1,
+    "decoupler_resistance": 1,
+    "decoupler_turbulent_resistance": 1,
+    "stop_resistance": 1,
+    "area_switch_pressure": 1,
+    "pumping_area": 0,
+    "decoupler_area": 0,
+    "stop_position_scale": 0,
+    "stop_flow_scale": 0,
+    "decoupler_gap": 0,
+    "area_switch_width": 0,
+}
+
+
+def sized_to_rate(values: dict[str, float], scale: float) -> dict[str, float]:
+    r"""The fluid part of a mount scaled by similarity to a rubber rate ``scale`` times the base's.
+
+    With :math:`s` = ``scale``, pressures :math:`P \to s P` at unchanged flows, positions and
+    motion turn eqs (1)-(8) into themselves when :math:`C_1, C_2 \to C/s` and
+    :math:`I_i, R_i, R_i', I_d, R_d, R_d', R_0, P_0 \to s\,(\cdot)`; the fluid force of eq. (7)
+    is then exactly :math:`s` times the base's for the same motion, and with
+    :math:`k_r, c_r \to s\,(\cdot)` so is :math:`F_T` (the loss angle is unchanged). The
+    derivation is in ``docs/hydraulic-mount.md``.
+
+    Parameters
+    ----------
+    values
+        Lumped fluid parameters by field name (SI); keys not in
+        :data:`SIMILARITY_EXPONENTS` (the rubber part, ``decoupler_mode``) are returned as
+        they are.
+    scale
+        s = k_w / k_r(base), the mount's axial rubber rate over the base's; must be > 0.
+    """
+    if not (scale > 0.0 and math.isfinite(scale)):
+        raise ValueError(f"similarity scale s = {scale!r} must be a positive finite number")
+    return {
+        key: value * scale ** SIMILARITY_EXPONENTS[key] if key in SIMILARITY_EXPONENTS else value
+        for key, value in values.items()
+    }

@@ -5,13 +5,18 @@ also records where it came from::
 
     rubber_stiffness = { value = "200 kN/m", source = "parameters.md, HEM table" }
 
-Two conveniences apply to every ``hydraulic`` table:
+Three conveniences apply to ``hydraulic`` tables:
 
 - ``base = "NAME"`` (a built-in mount name or a mount file path) starts from that mount's
   ``[hydraulic]`` table; the keys given beside ``base`` override it;
 - a ``geometry`` sub-table describes the mount by geometry and fluid; the lumped parameters it
   determines are derived from it (:func:`enginemount.components.hydraulic_mount.lumped_from_geometry`)
-  and may not be given as well.
+  and may not be given as well;
+- in a vehicle's mount, ``size_to_rate = true`` beside ``base`` scales the base's fluid part by
+  similarity to the mount's own axial rate k_w (s = k_w / k_r(base): compliances divided by s;
+  inertances, resistances, R0 and P0 multiplied by s;
+  :func:`enginemount.components.hydraulic_mount.sized_to_rate`); keys given beside it override
+  the sized values.
 
 In a vehicle's mount, a ``hydraulic`` table without ``rubber_stiffness`` / ``rubber_damping``
 takes them from the mount's rate and damping along its main axis w (the rubber mount is the
@@ -33,8 +38,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ValidationError
 
-from enginemount.components.hydraulic_mount import lumped_from_geometry
-from enginemount.errors import ParameterError
+from enginemount.components.hydraulic_mount import SIMILARITY_EXPONENTS, lumped_from_geometry, sized_to_rate
+from enginemount.errors import InputError, ParameterError
 from enginemount.params.schema import (
     DERIVED_FROM_GEOMETRY,
     EngineMountLayout,
@@ -43,6 +48,7 @@ from enginemount.params.schema import (
     MountFile,
     VehicleParameters,
 )
+from enginemount.units import to_si
 
 Kind = Literal["vehicle", "mount"]
 _FOLDERS = {"vehicle": "vehicles", "mount": "mounts"}
@@ -247,12 +253,38 @@ def _resolve_hydraulic(
     sources: dict[str, str],
     derived: dict[str, str],
     seen: tuple[str, ...] = (),
+    axial_rate: float | None = None,
 ) -> dict[str, Any] | None:
-    """Expand ``base`` and ``geometry`` of one hydraulic table into lumped keys."""
+    """Expand ``base``, ``size_to_rate`` and ``geometry`` of one hydraulic table into lumped keys.
+
+    ``axial_rate`` is the rubber rate k_w [N/m] of the vehicle mount the table belongs to
+    (``None`` outside a vehicle; NaN when the mount's own rate is invalid, which validation
+    reports).
+    """
     if not isinstance(table, dict):
         collector.add(f"{path} = {_show(table)}: must be a table of hydraulic mount parameters")
         return None
     table = dict(table)
+    size_to_rate = table.pop("size_to_rate", False)
+    if not isinstance(size_to_rate, bool):
+        collector.add(f"{path}.size_to_rate = {_show(size_to_rate)}: must be true or false")
+        return None
+    if size_to_rate:
+        if axial_rate is None:
+            collector.add(
+                f"{path}.size_to_rate = true: only a vehicle's mount can be sized to its rate "
+                "(a mount file has no axial rate to size to)"
+            )
+            return None
+        if "base" not in table:
+            collector.add(f'{path}.size_to_rate = true: needs base = "NAME", the mount whose characteristic is sized')
+            return None
+        if "geometry" in table:
+            collector.add(
+                f"{path}.size_to_rate = true: given together with {path}.geometry; a sized mount takes its fluid "
+                "part from its base, so give one or the other"
+            )
+            return None
     merged: dict[str, Any] = {}
     if "base" in table:
         base = table.pop("base")
@@ -278,6 +310,11 @@ def _resolve_hydraulic(
         for key, text in base_sources.items():
             if key.startswith("hydraulic."):
                 sources.setdefault(f"{path}.{key[len('hydraulic.') :]}", f"{text} (via {base_origin})")
+        if size_to_rate and axial_rate is not None and math.isfinite(axial_rate):
+            sized = _size_to_rate(merged, axial_rate, path, base_origin, collector, sources, set(table))
+            if sized is None:
+                return None
+            merged = sized
     if "geometry" in table:
         geometry = table.pop("geometry")
         clashes = [k for k in table if k in DERIVED_FROM_GEOMETRY]
@@ -300,6 +337,45 @@ def _resolve_hydraulic(
         merged.update(values)
     merged.update(table)
     return merged
+
+
+def _size_to_rate(
+    base: dict[str, Any],
+    axial_rate: float,
+    path: str,
+    base_origin: str,
+    collector: _Collector,
+    sources: dict[str, str],
+    overridden: set[str],
+) -> dict[str, Any] | None:
+    """The base's fluid part scaled by similarity to the rate ``axial_rate`` (docs/hydraulic-mount.md).
+
+    Keys in ``overridden`` are given in the mount's own table; they keep their own value and source.
+    """
+    try:
+        validated = HydraulicMountParameters.model_validate(base)
+    except ValidationError as exc:
+        collector.validation(exc, HydraulicMountParameters, f"{path}.base", base)
+        return None
+    values = validated.model_dump()
+    scale = axial_rate / validated.rubber_stiffness
+    fields = HydraulicMountParameters.model_fields
+    sized = dict(base)
+    for key, value in sized_to_rate(values, scale).items():
+        exponent = SIMILARITY_EXPONENTS.get(key, 0)
+        if exponent == 0 or key in overridden:
+            continue
+        sized[key] = value
+        extra = fields[key].json_schema_extra
+        unit = str(extra.get("unit", "")) if isinstance(extra, dict) else ""
+        operation = "x s" if exponent == 1 else "/ s"
+        base_source = sources.get(f"{path}.{key}", "")
+        sources[f"{path}.{key}"] = (
+            f"sized to the mount's rate: {values[key]:.6g} {unit} of {base_origin} {operation}, "
+            f"s = k_w / k_r(base) = {axial_rate:.6g} / {validated.rubber_stiffness:.6g} = {scale:.6g} "
+            f"(docs/hydraulic-mount.md, sizing by similarity)" + (f"; base: {base_source}" if base_source else "")
+        )
+    return sized
 
 
 def _prepare(
@@ -325,7 +401,9 @@ def _prepare(
             prefix = f"mounts.{name}"
             if "hydraulic" in mount:
                 own = mount["hydraulic"]
-                resolved = _resolve_hydraulic(own, f"{prefix}.hydraulic", collector, sources, derived)
+                resolved = _resolve_hydraulic(
+                    own, f"{prefix}.hydraulic", collector, sources, derived, axial_rate=_axial_rate(mount)
+                )
                 if resolved is not None:
                     # the rubber part along w is the mount's own rate there, unless the
                     # mount's hydraulic table itself (not its base) says otherwise
@@ -340,6 +418,20 @@ def _prepare(
             new_mounts[name] = mount
         data["mounts"] = new_mounts
     return data
+
+
+def _axial_rate(mount: dict[str, Any]) -> float:
+    """The rubber rate along w of a vehicle mount as written (NaN if it is not a valid rate)."""
+    own = mount.get("hydraulic")
+    value = own.get("rubber_stiffness") if isinstance(own, dict) else None
+    if value is None:
+        rates = mount.get("rates")
+        value = rates[2] if isinstance(rates, list) and len(rates) == 3 else None
+    try:
+        rate = to_si(value, "N/m", what="rate")
+    except (InputError, TypeError, ValueError):
+        return math.nan
+    return rate if rate > 0 else math.nan
 
 
 def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
@@ -467,6 +559,13 @@ def json_schema(kind: Kind) -> dict[str, Any]:
         "description": "built-in mount name or mount file to start from; keys given here override it",
     }
     hydraulic["properties"]["geometry"] = {"$ref": "#/$defs/HydraulicGeometry"}
+    hydraulic["properties"]["size_to_rate"] = {
+        "type": "boolean",
+        "description": (
+            "in a vehicle's mount, with base: the base's fluid part scaled by similarity to the mount's axial "
+            "rate, s = k_w / k_r(base) (compliances / s; inertances, resistances, R0 and P0 x s)"
+        ),
+    }
     hydraulic.pop("required", None)
     for name in ("rubber_stiffness", "rubber_damping"):
         hydraulic["properties"][name]["description"] += (
