@@ -51,7 +51,7 @@ def test_hydraulic_time_sweep_is_converged(vehicle) -> None:
     default = road_sweep(vehicle, f, mount_types=["hydraulic"])
     strict = road_sweep(
         vehicle, f, mount_types=["hydraulic"],
-        settings=SweepSettings(SteadyStateSettings(rtol=1e-8, atol=1e-10, tolerance=1e-6, samples_per_period=64)),
+        settings=SweepSettings(SteadyStateSettings(rtol=1e-8, atol=1e-10, tolerance=1e-6, samples_per_period=256)),
     )  # fmt: skip
     for q in QUANTITIES:
         a, b = _first(default, q, "hydraulic"), _first(strict, q, "hydraulic")

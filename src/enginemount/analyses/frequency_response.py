@@ -46,10 +46,12 @@ from enginemount.solvers.periodic import SteadyStateSettings, run_steady_state
 ROAD_HARMONICS = (1, 2, 3)
 ENGINE_ORDERS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
 MOUNT_TYPES = ("hydraulic", "rubber")
+#: Samples per period of the sweeps' Fourier analysis (see :class:`SweepSettings`).
+SAMPLES_PER_PERIOD = 128
 
 
 def _default_steady_state() -> SteadyStateSettings:
-    return SteadyStateSettings(rtol=1e-4, atol=1e-6, tolerance=1e-4, samples_per_period=64)
+    return SteadyStateSettings(rtol=1e-4, atol=1e-6, tolerance=1e-4, samples_per_period=SAMPLES_PER_PERIOD)
 
 
 @dataclass(frozen=True)
@@ -59,8 +61,19 @@ class SweepSettings:
     The default steady-state tolerance (1e-4 estimated remaining change) and integrator
     tolerance (rtol 1e-4; RODAS4's error estimate is conservative: at 5 and 20 Hz the first
     harmonic moved by 2e-6 against rtol 1e-8) keep each amplitude within 0.2% of a run 100
-    times stricter in both (``tests/validation/test_sweep_verification.py``); 64 samples per
-    period resolve the first three harmonics exactly.
+    times stricter in both (``tests/validation/test_sweep_verification.py``).
+
+    Samples per period (:data:`SAMPLES_PER_PERIOD`, 128): over whole periods the DFT of N
+    samples gives harmonic k exactly up to aliasing of harmonics N - k, N + k, 2N - k, ...
+    engine_z and the other DOFs are smooth (|Z_63| is 3e-8 of |Z_1| at 3 Hz), but a hydraulic
+    mount's force has sharp content where the decoupler reaches its flow stop: at 3 Hz on the
+    default vehicle |F_63| and |F_65| are 1.3e-4 and 1.7e-4 of |F_1|. With 64 samples these
+    alias into the first harmonic of the force (2.8e-4 at 3 Hz, up to 5.2e-4 over the
+    ``reproduce`` sweep, measured by the force balance F_z = M_e w^2 Z_e,
+    ``tests/validation/test_force_balance.py``); with 128 the error is 1.4e-5 (at most 4.5e-5
+    over the sweep, beside the integrator's own 1.6e-5), with 256 3.7e-7. The sample spacing
+    also bounds the integrator's step, so 128 samples cost about 20 % more time than 64
+    (``docs/performance.md``).
     """
 
     steady_state: SteadyStateSettings = field(default_factory=_default_steady_state)
