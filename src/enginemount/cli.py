@@ -909,9 +909,11 @@ def reproduce_command(
 ) -> None:
     """The paper's study on the default vehicle, with a self-contained HTML report.
 
-    Table 1 beside the computed modes; road sweeps hydraulic against rubber (Figs. 5-10); time
-    responses at 3000 rpm with the 5 mm road and their FFT spectra; the paper's three findings
-    decided from the computed numbers.
+    Table 1 beside the computed modes; road sweeps 0.5-30 Hz hydraulic against rubber (Figs.
+    5-10, Fig. 10 also per mount); time responses at 3000 rpm with the 5 mm road and their FFT
+    spectra; the paper's three findings decided from the computed numbers, and read fully: the
+    frequencies above which the engine motions agree within 10 % and 20 %, the forces per
+    mount, and the force balance on the engine (findings.json has them all).
     """
     from enginemount.analyses import modes as modal
     from enginemount.analyses import reproduce
@@ -933,10 +935,14 @@ def reproduce_command(
     written.append(str(write_netcdf(study.linear, folder / "sweep_linear.nc")))
     for kind, data in study.time.items():
         written.append(str(write_netcdf(data, folder / f"time_{kind}.nc")))
-    for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear"):
-        written.append(str(save_figure(figures[name], folder / f"{name}.png")))
+    for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear", "ratios"):
+        if name in figures:
+            written.append(str(save_figure(figures[name], folder / f"{name}.png")))
     for kind, found in study.modes.items():
         written.append(str(write_csv(folder / f"modes_{kind}.csv", list(modal.COLUMNS), [m.row() for m in found])))
+    with atomic_path(folder / "findings.json") as temporary:
+        temporary.write_text(json.dumps(reproduce.findings_record(study), indent=2))
+    written.append(str(folder / "findings.json"))
     with atomic_path(folder / "report.html") as temporary:
         temporary.write_text(report)
     written.append(str(folder / "report.html"))
@@ -947,6 +953,8 @@ def reproduce_command(
             verdict = "not decided" if finding.met is None else ("met" if finding.met else "NOT met")
             ratios = ", ".join(f"{k} {v:.3f}" for k, v in finding.ratios.items())
             click.echo(f"finding {finding.number}: {verdict}: {finding.statement} (R: {ratios})")
+        for line in reproduce.summary_lines(study):
+            click.echo(line)
     _report_failures(study.sweep)
 
 

@@ -133,7 +133,7 @@ def test_read_fully_per_mount_forces_and_text_from_the_numbers() -> None:
     assert "1.040 to 1.060" in text  # engine_z's point ratios over the region
     assert "Both findings are met" in text
     assert "Above 8 Hz all five engine motions agree within 10 %" in text
-    assert "mount left by +30.0 %" in text
+    assert "the total agrees within 10 % while single mounts can differ (mount left by +30.0 %)" in text
     # finding 3's force ratio is a weighted mean of engine_z's point ratios (weights w^2)
     w = (2 * np.pi * F[3:]) ** 2
     assert decided[2].ratios["transmitted_force_z"] == pytest.approx((w * _r(1.04, 1.06, 1.05)).sum() / w.sum())
@@ -146,3 +146,4 @@ def test_read_fully_text_when_the_motions_never_agree() -> None:
     assert reading.crossovers[0].frequency is None
     assert "Finding 3 is met and finding 2 is not" in text
     assert "do not agree within 10 % up to the last swept point (engine_z: r = 2.000 at 32 Hz)" in text
+    assert "they spread from 1.000 to 1.000 about the total's 2.000" in text

@@ -320,10 +320,18 @@ def _read_together(
     if spread:
         far = max(spread, key=lambda item: abs(item[1] - 1.0))
         listed = ", ".join(f"{m} {r:.3f}" for m, r in spread)
+        if abs(force_r - 1.0) <= SAME_WITHIN:
+            lead = (
+                f"the total agrees within {100 * SAME_WITHIN:g} % while single mounts can differ "
+                f"(mount {far[0]} by {100 * (far[1] - 1):+.1f} %)"
+            )
+        else:
+            low_r = min(r for _, r in spread)
+            high_r = max(r for _, r in spread)
+            lead = f"they spread from {low_r:.3f} to {high_r:.3f} about the total's {force_r:.3f}"
         out.append(
-            f"Per mount the vertical force ratios over the region are {listed}: the total can agree while single "
-            f"mounts differ (mount {far[0]} by {100 * (far[1] - 1):+.1f} %): three mounts share the engine's six "
-            f"force and moment balances, so the engine's motion does not fix how the force is split among them, "
-            f"and finding 3 read per mount is a statement about that split, not about the total."
+            f"Per mount the vertical force ratios over the region are {listed}: {lead}. Three mounts share the "
+            f"engine's six force and moment balances, so the engine's motion does not fix how the force is split "
+            f"among them, and finding 3 read per mount is a statement about that split, not about the total."
         )
     return out

@@ -5,7 +5,9 @@
    and the linearised model for reference.
 3. Time responses at 3000 rpm with the 5 mm, 2 Hz road, both mount types.
 4. FFT spectra of those responses (over the last whole road periods).
-5. The three findings decided from the computed numbers (:mod:`enginemount.analyses.findings`).
+5. The three findings decided from the computed numbers (:mod:`enginemount.analyses.findings`),
+   and the sweep read fully: crossover frequencies of the engine motions (10 % and 20 %), the
+   forces per mount, and the force balance on the engine that ties findings 2 and 3 together.
 
 Everything is written into one folder; the HTML report (:mod:`enginemount.report.html`)
 embeds the figures and opens offline.
@@ -15,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +26,7 @@ import xarray as xr
 
 from enginemount.analyses import findings as paper_findings
 from enginemount.analyses import modes as modal
-from enginemount.analyses.frequency_response import road_sweep
+from enginemount.analyses.frequency_response import SweepSettings, road_sweep
 from enginemount.analyses.time_response import simulate
 from enginemount.components.road import SineRoad
 from enginemount.model.vehicle import build_model
@@ -49,6 +51,7 @@ class Study:
     findings: list[paper_findings.Finding]
     engine_band_hz: tuple[float, float]
     figures: dict[str, Any]
+    reading: paper_findings.Reading | None = None
 
 
 def run(
@@ -68,7 +71,10 @@ def run(
     engine = modal.engine_modes([m for m in found["hydraulic"] if m.kind == "undamped"])
     band = (engine[0].frequency / (2 * math.pi), engine[-1].frequency / (2 * math.pi))
     frequencies = np.geomspace(freq_min, freq_max, points)
-    config = {"study": "reproduce", "parameters": parameters.to_json(), "frequencies": frequencies.tolist()}
+    config = {
+        "study": "reproduce", "parameters": parameters.to_json(), "frequencies": frequencies.tolist(),
+        "settings": str(asdict(SweepSettings().steady_state)),
+    }  # fmt: skip
     store = PointStore(folder, config, resume)
     sweep = road_sweep(
         vehicle, frequencies, amplitude=ROAD_AMPLITUDE, method="time", workers=workers, store=store,  # type: ignore[arg-type]
@@ -89,7 +95,8 @@ def run(
         for kind in ("hydraulic", "rubber")
     }
     decided = paper_findings.decide(sweep, band)
-    return Study(parameters, found, sweep, linear, time, decided, band, {})
+    reading = paper_findings.read_fully(sweep, band, vehicle.engine.mass, decided)  # type: ignore[union-attr]
+    return Study(parameters, found, sweep, linear, time, decided, band, {}, reading)
 
 
 def spectra(time: dict[str, xr.Dataset], quantity: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -120,10 +127,12 @@ def figures(study: Study) -> dict[str, Any]:
     """All figures of the study, by file stem."""
     from matplotlib.figure import Figure
 
-    from enginemount.plots.sweep import road_figures
+    from enginemount.plots.sweep import plot_ratios, road_figures
     from enginemount.plots.time_response import plot_time_response
 
     result = road_figures(study.sweep)
+    if study.reading is not None:
+        result["ratios"] = plot_ratios(study.sweep, study.reading)
     for kind, data in study.time.items():
         result[f"time_{kind}"] = plot_time_response(data)
     fig = Figure(figsize=(8, 7))
@@ -163,3 +172,77 @@ def figures(study: Study) -> dict[str, Any]:
     fig2.tight_layout()
     result["nonlinear_vs_linear"] = fig2
     return result
+
+
+def _hz(value: float | None) -> str:
+    return "none" if value is None else f"{value:.4g} Hz"
+
+
+def summary_lines(study: Study) -> list[str]:
+    """The sweep read fully, as lines for the terminal (crossovers, per-mount forces, force balance)."""
+    reading = study.reading
+    if reading is None:
+        return []
+    lines = []
+    for c in reading.crossovers:
+        last = "" if c.last_violation is None else (
+            f" (last disagreement: {c.last_violation[1]} r = {c.last_violation[2]:.3f} at {c.last_violation[0]:.4g} Hz)"
+        )  # fmt: skip
+        lines.append(
+            f"engine motions agree within {100 * c.tolerance:g} % at every point from: {_hz(c.frequency)}{last}"
+        )
+    low, high = reading.high_region
+    per_mount = ", ".join(
+        f"{m} " + "/".join(f"{axes[a]:.3f}" for a in "xyz") for m, axes in reading.mount_forces.items()
+    )
+    lines.append(f"mount forces R x/y/z over {low:.3g}-{high:.3g} Hz: {per_mount}")
+    worst, where = reading.force_balance.max_ratio_deviation
+    lines.append(
+        f"force balance: total vertical mount force ratio = engine_z ratio within {worst:.1e} "
+        f"at every frequency (largest at {where:.4g} Hz)"
+    )
+    return lines
+
+
+def findings_record(study: Study) -> dict[str, Any]:
+    """Verdicts and the full reading as plain JSON-able data (``findings.json``)."""
+
+    def number(value: float | None) -> float | None:
+        return None if value is None or not math.isfinite(value) else float(value)
+
+    record: dict[str, Any] = {
+        "engine_band_hz": list(study.engine_band_hz),
+        "findings": [
+            {"number": f.number, "statement": f.statement, "met": f.met, "rule": f.rule,
+             "region_hz": [number(x) for x in f.region], "ratios": {k: number(v) for k, v in f.ratios.items()}}
+            for f in study.findings
+        ],
+    }  # fmt: skip
+    reading = study.reading
+    if reading is not None:
+        balance = reading.force_balance
+        record["crossovers"] = [
+            {"tolerance": c.tolerance, "frequency_hz": c.frequency, "last_violation": _violation(c),
+             "by_quantity_hz": c.by_quantity}
+            for c in reading.crossovers
+        ]  # fmt: skip
+        record["mount_forces"] = {
+            "region_hz": [number(x) for x in reading.high_region],
+            "ratios": {m: {a: number(v) for a, v in axes.items()} for m, axes in reading.mount_forces.items()},
+        }
+        record["force_balance"] = {
+            "engine_mass_kg": balance.engine_mass,
+            "max_ratio_deviation": number(balance.max_ratio_deviation[0]),
+            "at_frequency_hz": number(balance.max_ratio_deviation[1]),
+            "max_residual": {k: number(float(np.nanmax(v))) if np.isfinite(v).any() else None
+                             for k, v in balance.residual.items()},
+        }  # fmt: skip
+        record["findings_2_and_3_read_together"] = reading.text
+    return record
+
+
+def _violation(c: paper_findings.Crossover) -> dict[str, Any] | None:
+    if c.last_violation is None:
+        return None
+    f, quantity, ratio = c.last_violation
+    return {"frequency_hz": f, "quantity": quantity, "ratio": ratio if math.isfinite(ratio) else None}

@@ -68,7 +68,64 @@ def road_figures(result: Any) -> dict[str, Any]:
     )
     overview.tight_layout()
     figures["sweep"] = overview
+    mounts = [m for m in str(result.attrs.get("mount_names", "")).split(",") if m]
+    if mounts and all(f"force_{m}_z" in result for m in mounts):
+        figures["fig10_per_mount"] = plot_mount_forces(result, mounts)
     return figures
+
+
+def plot_mount_forces(result: Any, mounts: list[str]) -> Any:
+    """The paper's Fig. 10 per mount: each mount's vertical force on the body (first harmonic)
+    against road frequency, per mount type, beside their total."""
+    from matplotlib.figure import Figure
+
+    names = [*(f"force_{m}_z" for m in mounts), "transmitted_force_z"]
+    columns = 2
+    rows = (len(names) + columns - 1) // columns
+    fig = Figure(figsize=(11, 3.6 * rows))
+    axes = fig.subplots(rows, columns, squeeze=False).ravel()
+    for axis, name in zip(axes, names, strict=False):
+        label = "total of the mounts" if name == "transmitted_force_z" else f"mount {name[6:-2]}"
+        plot_road_figure(result, name, f"{label}: vertical force on the body ({name})", axis=axis)
+    for axis in axes[len(names) :]:
+        axis.set_visible(False)
+    fig.suptitle("the paper's Fig. 10 per mount: vertical mount forces against road frequency")
+    fig.tight_layout()
+    return fig
+
+
+def plot_ratios(result: Any, reading: Any) -> Any:
+    """Hydraulic / rubber amplitude ratio at every swept frequency: the five engine motions
+    and the total vertical force, with the 10 % and 20 % bands and the crossover frequencies
+    (:func:`enginemount.analyses.findings.read_fully`)."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5))
+    axis = fig.subplots()
+    f = result["frequency"].values
+    for k, (name, ratio) in enumerate(reading.point_ratios.items()):
+        if name == "transmitted_force_z":
+            axis.plot(f, ratio, "k--", lw=1.2, label=f"{name} (total vertical force)")
+        else:
+            axis.plot(f, ratio, "-o", color=f"C{k}", ms=3, lw=1.0, label=name)
+    for crossing, shade in zip(reading.crossovers, (0.18, 0.08), strict=True):
+        tol = crossing.tolerance
+        axis.axhspan(1 - tol, 1 + tol, color="C2", alpha=shade, lw=0)
+        if crossing.frequency is not None:
+            axis.axvline(crossing.frequency, color="C2", lw=1.0, ls=":")
+            axis.annotate(f"{100 * tol:g} % from {crossing.frequency:.3g} Hz", (crossing.frequency, 1 + tol),
+                          fontsize=7, color="C2", rotation=90, va="bottom")  # fmt: skip
+    if np.isfinite(reading.high_region[0]):
+        axis.axvspan(reading.high_region[0], reading.high_region[1], color="0.85", alpha=0.4, lw=0)
+    axis.set_xscale("log")
+    axis.set_yscale("log")
+    axis.set_xlabel("road frequency [Hz]")
+    axis.set_ylabel("hydraulic / rubber amplitude")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=7, ncol=2)
+    axis.set_title("ratio at every swept point; bands 10 % and 20 %; grey: high-frequency region", fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def engine_figures(result: Any) -> dict[str, Any]:

@@ -7,6 +7,8 @@ import html
 import io
 from typing import Any
 
+import numpy as np
+
 from enginemount import __version__
 from enginemount.analyses.modes import PAPER_TABLE_1, engine_modes
 
@@ -42,6 +44,7 @@ def render(study: Any, figures: dict[str, Any]) -> str:
         "Every number below is computed by the tool from the parameter set at the end of this page.</p>",
     ]
     parts += _findings(study)
+    parts += _read_fully(study, figures)
     parts += _table_1(study)
     parts.append("<h2>Steady state against road frequency (the paper's Figs. 5-10)</h2>")
     parts.append(
@@ -95,6 +98,70 @@ def _findings(study: Any) -> list[str]:
             "the rubber mount lacks; where that stiffness is large beside k<sub>r</sub>, the engine above its "
             "mode band does not move as on rubber mounts. In this set: " + "; ".join(stiffening) + ".</p>"
         )
+    return out
+
+
+def _crossover_cell(frequency: float | None) -> str:
+    return "none (the last swept point disagrees)" if frequency is None else f"{frequency:.4g} Hz"
+
+
+def _read_fully(study: Any, figures: dict[str, Any]) -> list[str]:
+    reading = getattr(study, "reading", None)
+    if reading is None:
+        return []
+    out = [
+        "<h2>Findings read fully</h2>",
+        "<p>Point by point, r(f) = hydraulic / rubber first-harmonic amplitude at each swept frequency. The "
+        "crossover frequency for a tolerance is the lowest swept frequency above which all five engine motions "
+        "(Figs. 5-9) have r within it at every swept point (a failed point does not agree).</p>",
+        "<table><tr><th>tolerance</th><th>crossover frequency</th><th class='l'>last disagreement</th>"
+        "<th class='l'>each motion alone</th></tr>",
+    ]
+    for c in reading.crossovers:
+        last = (
+            "none"
+            if c.last_violation is None
+            else f"{c.last_violation[1]}: r = {c.last_violation[2]:.3f} at {c.last_violation[0]:.4g} Hz"
+        )
+        alone = ", ".join(f"{q} {'none' if v is None else f'{v:.4g} Hz'}" for q, v in c.by_quantity.items())
+        out.append(
+            f"<tr><td>{100 * c.tolerance:g} %</td><td>{_crossover_cell(c.frequency)}</td>"
+            f"<td class='l'>{_e(last)}</td><td class='l'>{_e(alone)}</td></tr>"
+        )
+    out.append("</table>")
+    low, high = reading.high_region
+    out.append(
+        f"<h3>Forces per mount</h3><p>R = hydraulic / rubber mean first-harmonic amplitude of each mount's force on "
+        f"the body, vehicle axes, over the high-frequency region {low:.2f}-{high:.2f} Hz (finding 3's region).</p>"
+        "<table><tr><th class='l'>mount</th><th>R x</th><th>R y</th><th>R z</th></tr>"
+    )
+    for mount, axes in reading.mount_forces.items():
+        out.append(f"<tr><td class='l'>{_e(mount)}</td>" + "".join(f"<td>{axes[a]:.3f}</td>" for a in "xyz") + "</tr>")
+    total = study.findings[2].ratios.get("transmitted_force_z", float("nan"))
+    out.append(f"<tr><td class='l'>total (transmitted_force_z)</td><td></td><td></td><td>{total:.3f}</td></tr></table>")
+    if "fig10_per_mount" in figures:
+        out.append(f"<img alt='fig10_per_mount' src='data:image/png;base64,{_png(figures['fig10_per_mount'])}'>")
+    balance = reading.force_balance
+    worst, where = balance.max_ratio_deviation
+    residual = ", ".join(
+        f"{k} {float(np.nanmax(v)) if np.isfinite(v).any() else float('nan'):.1e}" for k, v in balance.residual.items()
+    )
+    out.append(
+        "<h3>The force balance on the engine (road-only excitation)</h3>"
+        "<p>The engine's only dynamic forces are those of its mounts (gravity is taken up at the static "
+        "equilibrium, the shaking forces are off), so M<sub>e</sub> z<sub>e</sub>'' = -F<sub>z</sub> with "
+        "F<sub>z</sub> the total vertical force of the mounts on the body, and for the first harmonics "
+        "F<sub>z</sub> = M<sub>e</sub> &omega;<sup>2</sup> Z<sub>e</sub>: the hydraulic/rubber ratio of the "
+        "total vertical force equals that of engine_z at every frequency. "
+        f"Computed, M<sub>e</sub> = {balance.engine_mass:g} kg: largest |r<sub>F</sub>/r<sub>z</sub> - 1| over "
+        f"the sweep <span class='balance'>{worst:.2e}</span> (at {where:.4g} Hz); largest residual "
+        f"|F<sub>z</sub> - M<sub>e</sub> &omega;<sup>2</sup> Z<sub>e</sub>| / |F<sub>z</sub>|: {_e(residual)} "
+        "(what is left is the Fourier analysis's aliasing and the integrator's tolerance).</p>"
+    )
+    out.append("<h3>Findings 2 and 3 read together</h3>")
+    out.append("<p class='together'>" + " ".join(_e(sentence) for sentence in reading.text) + "</p>")
+    if "ratios" in figures:
+        out.append(f"<img alt='ratios' src='data:image/png;base64,{_png(figures['ratios'])}'>")
     return out
 
 
