@@ -11,10 +11,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import xarray as xr
 from click.testing import CliRunner
 
-from enginemount.analyses.findings import decide
+from enginemount.analyses.findings import ENGINE_MOTION, decide
 from enginemount.cli import main
 
 CSV_COLUMNS = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit"]
@@ -121,9 +122,32 @@ def test_kill_then_resume_gives_identical_results(tmp_path: Path) -> None:
     np.testing.assert_array_equal(a["engine_z"].values, b["engine_z"].values)
 
 
+def _by_hand(csv_path: Path) -> tuple[np.ndarray, dict[tuple[str, str], np.ndarray]]:
+    """sweep.csv read without the package: frequencies and first-harmonic amplitudes."""
+    table: dict[tuple[str, str], dict[float, float]] = {}
+    with csv_path.open() as handle:
+        for row in csv.DictReader(handle):
+            table.setdefault((row["mount_type"], row["quantity"]), {})[float(row["frequency_hz"])] = float(
+                row["amplitude"]
+            )
+    f = np.array(sorted(next(iter(table.values()))))
+    return f, {key: np.array([values[x] for x in f]) for key, values in table.items()}
+
+
+def _crossover_by_hand(f: np.ndarray, amp: dict[tuple[str, str], np.ndarray], tol: float) -> float | None:
+    """Walk down from the top: the crossover is the lowest frequency reached before a point disagrees."""
+    found = None
+    for j in range(f.size - 1, -1, -1):
+        ratios = [amp[("hydraulic", q)][j] / amp[("rubber", q)][j] for q in ENGINE_MOTION]
+        if not all(abs(r - 1) <= tol for r in ratios):  # NaN disagrees too
+            break
+        found = float(f[j])
+    return found
+
+
 def test_reproduce_writes_the_study(tmp_path: Path) -> None:
     out = tmp_path / "study"
-    code, _, stderr = _run("reproduce", "--out", str(out), "--points", "8", "--quiet")
+    code, stdout, stderr = _run("reproduce", "--out", str(out), "--points", "8")
     assert code == 0, stderr
     for name in ("report.html", "sweep.nc", "sweep.csv", "fig05_engine_z.png", "fig10_transmitted_force_z.png",
                  "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv"):  # fmt: skip
@@ -144,3 +168,69 @@ def test_reproduce_writes_the_study(tmp_path: Path) -> None:
         css = "met" if finding.met else "notmet"
         cell = f"<td>{finding.number}</td><td class='l'>{finding.statement}</td><td class='{css}'>{verdict}</td>"
         assert cell in report
+    # --- the sweep read fully, checked against sweep.csv / sweep.nc read back, by hand
+    f, amp = _by_hand(out / "sweep.csv")
+    assert f.max() == pytest.approx(30.0)  # the sweep reaches 30 Hz
+    np.testing.assert_allclose(f, sweep["frequency"].values, rtol=1e-15)
+    record = json.loads((out / "findings.json").read_text())
+    for tol, text in ((0.10, "10 %"), (0.20, "20 %")):
+        expected = _crossover_by_hand(f, amp, tol)
+        shown = re.search(rf"<tr><td>{text}</td><td>([^<]+)</td>", report)
+        assert shown, text
+        if expected is None:
+            assert shown.group(1).startswith("none"), shown.group(1)
+        else:
+            assert shown.group(1) == f"{expected:.4g} Hz"
+        assert [c["frequency_hz"] for c in record["crossovers"] if c["tolerance"] == tol] == [expected]
+    top = float(band.group(2))
+    high = f >= 1.5 * top
+    assert high.any()
+    # finding 3's verdict, recomputed from the CSV: mean hydraulic / mean rubber force over the region
+    r3 = amp[("hydraulic", "transmitted_force_z")][high].mean() / amp[("rubber", "transmitted_force_z")][high].mean()
+    assert f"transmitted_force_z {r3:.3f}" in report
+    assert ("<td class='met'>met</td>" if r3 > 1 else "<td class='notmet'>not met</td>") in report.split("<td>3</td>")[
+        1
+    ].split("</tr>")[0]
+    # per-mount vertical force ratios from the CSV
+    mounts = sweep.attrs["mount_names"].split(",")
+    assert len(mounts) == 3
+    for m in mounts:
+        ratios = [
+            amp[("hydraulic", f"force_{m}_{a}")][high].mean() / amp[("rubber", f"force_{m}_{a}")][high].mean()
+            for a in "xyz"
+        ]
+        assert f"<tr><td class='l'>{m}</td>" + "".join(f"<td>{r:.3f}</td>" for r in ratios) + "</tr>" in report
+        assert record["mount_forces"]["ratios"][m]["z"] == pytest.approx(ratios[2], rel=1e-12)
+    assert (out / "fig10_per_mount.png").exists() and (out / "ratios.png").exists()
+    assert "alt='fig10_per_mount'" in report and "alt='ratios'" in report
+
+    # the force balance from sweep.nc: F_z = M_e w^2 Z_e, so the force ratio is the engine_z ratio
+    def first(q: str, kind: str) -> np.ndarray:
+        return sweep[q].sel(mount_type=kind, harmonic=1.0).values
+
+    deviation = (first("transmitted_force_z", "hydraulic") / first("transmitted_force_z", "rubber")) / (
+        first("engine_z", "hydraulic") / first("engine_z", "rubber")
+    ) - 1
+    worst = float(np.abs(deviation).max())
+    assert worst < 2e-4  # tests/validation/test_force_balance.py gives the budget
+    assert f"<span class='balance'>{worst:.2e}</span>" in report
+    mass = json.loads(sweep.attrs["parameters"])["parameters"]["engine"]["mass"]
+    assert record["force_balance"]["engine_mass_kg"] == pytest.approx(mass)
+    omega2 = (2 * np.pi * f) ** 2
+    for kind in ("hydraulic", "rubber"):
+        np.testing.assert_allclose(
+            amp[(kind, "transmitted_force_z")], mass * omega2 * amp[(kind, "engine_z")], rtol=2e-4
+        )
+    # the paragraph is there and quotes computed numbers
+    together = report.split("<p class='together'>")[1].split("</p>")[0]
+    assert f"within {worst:.1e}" in together
+    z_high = amp[("hydraulic", "engine_z")][high] / amp[("rubber", "engine_z")][high]
+    assert f"runs from {z_high.min():.3f} to {z_high.max():.3f}" in together
+    # and the printout says the same
+    assert "finding 3:" in stdout
+    ten = _crossover_by_hand(f, amp, 0.10)
+    assert (
+        f"engine motions agree within 10 % at every point from: {'none' if ten is None else f'{ten:.4g} Hz'}" in stdout
+    )
+    assert f"force balance: total vertical mount force ratio = engine_z ratio within {worst:.1e}" in stdout
+    assert "mount forces R x/y/z over" in stdout and all(f" {m} " in stdout for m in mounts)
