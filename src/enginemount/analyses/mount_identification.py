@@ -32,10 +32,13 @@ iteration.
 Confidence
 ----------
 With J the Jacobian of the weighted residuals at the solution (m residuals, n parameters),
-the residual variance s^2 = sum r^2 / (m - n) and the covariance of x is s^2 (J^T J)^-1. As
-x = ln p, the standard error of x is the relative standard error of p. Using s^2 rather than
-1 makes the confidence honest when the stated uncertainties are off (s^2 near 1 says they are
-right). A parameter is flagged as not identified when
+the residual variance s^2 = sum r^2 / (m - n) and the covariance of x is
+max(s^2, 1) (J^T J)^-1. As x = ln p, the standard error of x is the relative standard error
+of p. With s^2 the confidence stays honest when the stated uncertainties are too small or the
+model misses something (s^2 > 1); the floor of 1 keeps a fit that happens to match better
+than the stated uncertainties (s^2 < 1, e.g. noise-free data) from claiming more confidence
+than the measurement allows. s^2 near 1 says the uncertainties were stated right.
+A parameter is flagged as not identified when
 
 - its relative standard error exceeds :data:`RELATIVE_ERROR_LIMIT` (the data leave it
   uncertain by more than a factor e), or J^T J is singular along a direction it takes part
@@ -136,6 +139,11 @@ CORRELATION_LIMIT = 0.95
 #: J^T J is treated as singular along directions whose singular value of J is below this
 #: fraction of the largest.
 SINGULAR_LIMIT = 1e-8
+#: Rig settings of the fit: the rig's defaults but for the integrator's rtol 1e-6 (rig: 1e-7).
+#: Measured on ``geometry-start`` at 1 and 0.1 mm, 1-20 Hz: |K*| changes by at most 1.1e-8
+#: relative and the loss angle by 2.1e-8 rad (a millionth of a 2 % measurement), at less than
+#: half the time. (Loosening the steady-state tolerance to 1e-4 instead moves them by 4e-5.)
+FIT_SETTINGS = SteadyStateSettings(rtol=1e-6, atol=1e-8)
 #: Weighted residual given to a point whose rig run fails during the fit (steers the
 #: trust region away from parameter values where the rig finds no steady state).
 FAILED_POINT_RESIDUAL = 1e3
@@ -578,7 +586,7 @@ def fit_mount(
     bound_factor
         Each parameter stays within this factor of its base value (> 1).
     settings
-        Steady-state settings of the rig runs (default :class:`SteadyStateSettings`).
+        Steady-state settings of the rig runs (default :data:`FIT_SETTINGS`).
     workers
         Threads running rig points in parallel (default: all cores).
     max_iterations
@@ -613,7 +621,7 @@ def fit_mount(
     if max_iterations < 1:
         raise InputError(f"max_iterations = {max_iterations}: must be >= 1")
     base_values = np.array([float(getattr(base, n)) for n in names])
-    for name, value in zip(names, base_values, strict=True):
+    for name, value in zip(names, base_values.tolist(), strict=True):
         if not value > 0:
             raise InputError(
                 f"{name} = {value!r} {_unit(name)} in the base mount: a fitted parameter needs a positive "
@@ -625,7 +633,7 @@ def fit_mount(
             f"{data.source}: {data.size} point(s) give {2 * data.size} residuals, too few for {n} parameters; "
             "give more points or fit fewer parameters"
         )
-    settings = settings or SteadyStateSettings()
+    settings = settings or FIT_SETTINGS
     lower = np.full(n, -math.log(bound_factor))
     upper = np.full(n, math.log(bound_factor))
     # the disk sits inside the partition: A_d < A_p, kept by the bound of the one fitted
@@ -713,7 +721,7 @@ def fit_mount(
     jac = jacobian(x)
     m = r.size
     variance = float(np.sum(r**2) / (m - n))
-    relative_error, correlation = _confidence(jac, variance)
+    relative_error, correlation = _confidence(jac, max(variance, 1.0))
     unidentifiable, pairs = _flags(names, relative_error, correlation)
     at_bound = tuple(name for k, name in enumerate(names) if x[k] <= lower[k] + 1e-6 or x[k] >= upper[k] - 1e-6)
     values = base_values * np.exp(x)
@@ -836,8 +844,9 @@ def identified_table(
             note = f"; {result.unidentifiable[key]}" if key in result.unidentifiable else ""
             bound = "; at a bound of the fit" if key in result.at_bound else ""
             source = (
-                f"fitted by `{command}` to {data} ({result.data.size} points), relative standard error "
-                f"{_percent(error)}{note}{bound}; base value {result.base_values[k]:.6g} {unit} from {loaded.origin}"
+                f"fitted by enginemount fit-mount to {data} ({result.data.size} points; the command is in "
+                f"[identification]), relative standard error {_percent(error)}{note}{bound}; base value "
+                f"{result.base_values[k]:.6g} {unit} from {loaded.origin}"
             )
             entry_value: Any = f"{float(result.values[k])!r} {unit}".strip()
         else:
