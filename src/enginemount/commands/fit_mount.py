@@ -72,7 +72,13 @@ from enginemount.errors import InputError
     type=float,
     help="Rig steady-state tolerance (estimated remaining relative change).",
 )
-@click.option("--rtol", default=1e-7, show_default=True, type=float, help="Rig integrator relative tolerance.")
+@click.option(
+    "--rtol",
+    default=1e-6,
+    show_default=True,
+    type=float,
+    help="Rig integrator relative tolerance (mount-stiffness: 1e-7; 1e-6 changes K* by about 1e-8 at half the time).",
+)
 @_workers_option
 @click.option("--quiet", is_flag=True, help="No progress lines and no per-point table.")
 @_guard
@@ -181,7 +187,7 @@ def _command_line(
         parts.append(f"--bound-factor {bound_factor:g}")
     if tolerance != 1e-5:
         parts.append(f"--tolerance {tolerance:g}")
-    if rtol != 1e-7:
+    if rtol != 1e-6:
         parts.append(f"--rtol {rtol:g}")
     return " ".join(parts)
 
