@@ -737,7 +737,7 @@ def _report_failures(result: Any) -> None:
 
 
 def _sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
-    from enginemount.analyses.frequency_response import SweepSettings
+    from enginemount.analyses.frequency_response import SAMPLES_PER_PERIOD, SweepSettings
     from enginemount.solvers.periodic import SteadyStateSettings
 
     if not (0 < tolerance < 0.1):
@@ -748,7 +748,11 @@ def _sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
         raise InputError(f"--max-periods = {max_periods}: must be >= 3")
     return SweepSettings(
         SteadyStateSettings(
-            rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, samples_per_period=64, max_periods=max_periods
+            rtol=rtol,
+            atol=rtol * 1e-2,
+            tolerance=tolerance,
+            samples_per_period=SAMPLES_PER_PERIOD,
+            max_periods=max_periods,
         )
     )
 
