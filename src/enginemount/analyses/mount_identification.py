@@ -407,8 +407,8 @@ class IdentificationResult:
     lower_bounds, upper_bounds
         Their bounds (SI).
     relative_standard_error
-        Standard error of ln p, i.e. relative to the value (inf where the data do not
-        determine it at all).
+        Standard error of ln p, i.e. relative to the value, from max(s^2, 1) (J^T J)^-1 (inf
+        where the data do not determine it at all).
     correlation
         Correlation matrix of the fitted parameters (NaN rows for undetermined ones).
     unidentifiable
@@ -590,7 +590,8 @@ def fit_mount(
     workers
         Threads running rig points in parallel (default: all cores).
     max_iterations
-        Limit on the Jacobian evaluations (each n + 1 rig sweeps of the points).
+        Limit on the fit's length: at most 4 x ``max_iterations`` trial steps (each one rig
+        sweep of the points), besides the Jacobians (each n sweeps).
     progress
         Called as ``progress(rig_runs, cost)`` after each batch of rig runs.
 
