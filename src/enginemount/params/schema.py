@@ -290,6 +290,16 @@ class MountTuningRecord(StrictModel):
     )
     reached: dict[str, float] = Field(description="what the tuned mount gives on the rig, by the same names")
     adjusted: list[str] = Field(description="the parameters the tuning adjusted (field names)")
+    factors: dict[str, float] = Field(
+        default_factory=dict, description="tuned value over base value, per adjusted parameter"
+    )
+    bounds: dict[str, tuple[float, float]] = Field(
+        default_factory=dict, description="(low, high) factor bounds on the base value, per adjusted parameter"
+    )
+    met: dict[str, bool] = Field(default_factory=dict, description="per target: reached within its tolerance")
+    success: bool | None = Field(None, description="every target met")
+    message: str = Field("", description="what the tuning reached, in words")
+    rig_evaluations: int = Field(0, description="rig points the tuning ran", ge=0)
     package_version: str = Field(description="enginemount version that ran the tuning")
 
 
