@@ -920,20 +920,19 @@ def _decoupling_stage(
             radius *= 0.5
         if not accepted or np.max(np.abs(step)) < 1e-3:
             break
-    if g.max() <= DECOUPLING_MARGIN and np.any(z[active] != 0.0):
-        # pull back toward the base along the segment while the grid stays decoupled
-        low, high = 0.0, 1.0
-        for _ in range(4):
-            middle = 0.5 * (low + high)
+    # pull each parameter back toward the base while the worst measure stays as good
+    allowed = max(float(g.max()), DECOUPLING_MARGIN) + 1e-3
+    for i in sorted(active, key=lambda i: -abs(z[i])):
+        for fraction in (0.0, 0.5):
+            if z[i] == 0.0:
+                break
             trial = z.copy()
-            trial[active] = middle * z[active]
-            if measure(trial, frequencies).max() <= DECOUPLING_MARGIN:
-                high = middle
-            else:
-                low = middle
-        z = z.copy()
-        z[active] = high * z[active]
-        tuner.report(f"decoupling: pulled back to {high:.3g} of the step from the base")
+            trial[i] = fraction * z[i]
+            g_trial = measure(trial, frequencies)
+            if g_trial.max() <= allowed:
+                z, g = trial, g_trial
+                tuner.report(f"decoupling: {tuner.names[i]} pulled back to {math.exp(z[i]):.3g} x base")
+                break
     return z
 
 
@@ -954,15 +953,15 @@ def _nearest_feasible_step(
     )
     if result.success and np.all(g + jac @ result.x <= aim + 1e-6):
         return np.asarray(result.x)
-    # minimise t subject to g + J s <= t (a linear programme), then nothing nearer is sought
-    n = za.size
-    cost = np.zeros(n + 1)
-    cost[-1] = 1.0
-    a_ub = np.hstack([jac, -np.ones((jac.shape[0], 1))])
-    lp = scipy.optimize.linprog(
-        cost, A_ub=a_ub, b_ub=-g, bounds=[*zip(lo, hi, strict=True), (None, None)], method="highs"
-    )
-    return np.asarray(lp.x[:n]) if lp.success else np.zeros(n)
+
+    # no linearised step reaches the aim: the least squared excess, a little pull toward the base
+    # keeping the parameters that do not help where they are
+    def excess(s: np.ndarray) -> float:
+        over = np.maximum(g + jac @ s - aim, 0.0)
+        return float(np.sum(over**2) + 1e-3 * np.sum((za + s) ** 2))
+
+    soft = scipy.optimize.minimize(excess, x0, bounds=list(zip(lo, hi, strict=True)), method="L-BFGS-B")
+    return np.asarray(soft.x)
 
 
 def _track_stage(
@@ -974,7 +973,7 @@ def _track_stage(
     peak_loss_angle: float | None,
     frequency_tolerance: float,
     loss_tolerance: float,
-    iterations: int = 10,
+    iterations: int = 14,
 ) -> tuple[np.ndarray, LossPeak | None]:
     """Bounded Newton-Broyden iteration on the track parameters ``active`` for the peak targets."""
     if not active:
@@ -991,20 +990,26 @@ def _track_stage(
             r.append((peak.loss_angle - peak_loss_angle) / loss_tolerance)
         return np.array(r), peak
 
+    def difference_jacobian(zz: np.ndarray, rr: np.ndarray) -> np.ndarray:
+        jj = np.zeros((rr.size, len(active)))
+        for c, i in enumerate(active):
+            h = tuner.step_for_difference(zz, i, 0.1)
+            shifted = zz.copy()
+            shifted[i] += h
+            r_h, _ = residual(shifted)
+            jj[:, c] = (r_h - rr) / h if np.all(np.isfinite(r_h)) else 0.0
+        return jj
+
     r, peak = residual(z)
     jac: np.ndarray | None = None
+    fresh = False
     for _ in range(iterations):
         tuner.report(f"track: peak {peak.frequency:.3f} Hz, {peak.loss_angle:.2f} deg" if peak else "track: no peak")
         if np.all(np.abs(r) <= 0.5) or not np.all(np.isfinite(r)):
             break
         if jac is None:
-            jac = np.zeros((r.size, len(active)))
-            for c, i in enumerate(active):
-                h = tuner.step_for_difference(z, i, 0.15)
-                zz = z.copy()
-                zz[i] += h
-                r_h, _ = residual(zz)
-                jac[:, c] = (r_h - r) / h if np.all(np.isfinite(r_h)) else 0.0
+            jac = difference_jacobian(z, r)
+            fresh = True
         za = z[active]
         free = [c for c in range(len(active))]
         step = np.zeros(len(active))
@@ -1020,8 +1025,8 @@ def _track_stage(
                 break
             free = [c for c in free if c not in blocked]
         longest = np.max(np.abs(step)) if step.size else 0.0
-        if longest > 1.0:
-            step *= 1.0 / longest
+        if longest > 0.5:
+            step *= 0.5 / longest
         new = np.clip(za + step, tuner.lower[active], tuner.upper[active])
         step = new - za
         if np.max(np.abs(step)) < 1e-4:
@@ -1038,8 +1043,12 @@ def _track_stage(
                     z, r, peak, improved = trial, r_trial, peak_trial, True
                     break
             step = 0.5 * step
-        if not improved:
+        if improved:
+            fresh = False
+        elif fresh:
             break
+        else:
+            jac = None  # the secant model failed: difference again at the current point
     return z, peak
 
 
