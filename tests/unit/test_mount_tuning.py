@@ -157,3 +157,24 @@ def test_tuning_moves_the_peak_of_the_linear_mount(tmp_path) -> None:
     assert result.reached["peak_loss_angle"] == pytest.approx(tuned_angle, abs=0.05)
     assert result.factors["track_length"] > 1.0
     assert result.evaluations > 0
+
+
+def test_decoupling_stage_lowers_the_decoupler_resistance(tmp_path) -> None:
+    import tomli_w
+
+    # no flow stop and no rubber damping: at 0.1 mm the loss angle comes from the decoupler's
+    # own resistance, which is too large at the base and must come down about fourfold
+    values = {**VALUES, "stop_resistance": 0.0, "rubber_damping": 0.0, "decoupler_turbulent_resistance": 0.0}
+    values["decoupler_resistance"] = 2.5e7
+    base_file = tmp_path / "free.toml"
+    base_file.write_text(tomli_w.dumps({"name": "free", "hydraulic": values}))
+    before = mt.decoupling_check(HydraulicMountParameters(**values), 1e-4, points=5, refine=False, workers=2)
+    assert not before.decoupled
+    result = mt.tune_mount(
+        base_file, peak_frequency=20.0, design_amplitude=1e-3, decouple_below=1e-4,
+        adjust=["decoupler_resistance"], bounds=(0.05, 5.0), check_bistability=False, rounds=1, workers=2,
+    )  # fmt: skip
+    assert result.met["decouple_below"], result.message
+    assert result.factors["decoupler_resistance"] < 0.8
+    assert result.decoupling is not None and result.decoupling.worst_loss_angle <= 15.0
+    assert result.reached["decouple_loss_angle"] == result.decoupling.worst_loss_angle

@@ -918,10 +918,13 @@ def _decoupling_stage(
                 break
             step = 0.5 * step
             radius *= 0.5
-        if not accepted or np.max(np.abs(step)) < 1e-3:
-            break
-    # pull each parameter back toward the base while the worst measure stays as good
-    allowed = max(float(g.max()), DECOUPLING_MARGIN) + 1e-3
+        if not accepted:
+            radius *= 0.25  # linearise again at the same point, in a smaller region
+            if radius < 0.02:
+                break
+    # once decoupled, pull each parameter back toward the base while it stays decoupled (an
+    # undecoupled design keeps everything the search moved: the next round starts from it)
+    allowed = DECOUPLING_MARGIN if g.max() <= DECOUPLING_MARGIN else -math.inf
     for i in sorted(active, key=lambda i: -abs(z[i])):
         for fraction in (0.0, 0.5):
             if z[i] == 0.0:
