@@ -1142,31 +1142,34 @@ def tune_mount(
     decoupler = [i for i, n in enumerate(names) if n not in TRACK_PARAMETERS] if decouple_below is not None else []
     z = np.zeros(len(names))
     grid = np.geomspace(FREQUENCY_RANGE[0], FREQUENCY_RANGE[1], 9)
+    found: list[float] = []  # worst frequencies the refined checks found between grid points
     for round_number in range(rounds):
         tuner.report(f"round {round_number + 1}")
         before = z.copy()
         if decouple_below is not None and decoupler:
             mount = tuner.mount(z)
-            freqs = np.unique(np.concatenate([grid, [peak_frequency, min(track_resonance(mount), 45.0)]]))
+            freqs = np.unique(np.concatenate([grid, [peak_frequency, min(track_resonance(mount), 45.0)], found]))
             z = _decoupling_stage(tuner, z, decoupler, decouple_below, freqs, loss_limit, stiffness_ratio_limit)
         z, _ = _track_stage(
-            tuner,
-            z,
-            track,
-            design_amplitude,
-            peak_frequency,
-            peak_loss_angle,
-            frequency_tolerance,
+            tuner, z, track, design_amplitude, peak_frequency, peak_loss_angle, frequency_tolerance,
             loss_angle_tolerance,
-        )
-        if not decoupler or np.max(np.abs(z - before)) < 1e-3:
+        )  # fmt: skip
+        if decouple_below is None or not decoupler:
             break
-        if decouple_below is None:
-            break
+        # a refined check between the grid points: its worst frequencies join the next round's grid
         check = _decoupling_check(
-            rig, tuner.mount(z), decouple_below, loss_limit, stiffness_ratio_limit, FREQUENCY_RANGE, 9, False
+            rig, tuner.mount(z), decouple_below, loss_limit, stiffness_ratio_limit, FREQUENCY_RANGE, 12, True
         )
-        if check.measure <= DECOUPLING_MARGIN / 0.97 and round_number > 0:
+        measure = _decoupling_measure(
+            np.array(check.stiffness) * np.exp(1j * np.radians(check.loss_angle)),
+            loss_limit,
+            stiffness_ratio_limit,
+            check.static_rate,
+        )
+        worst = [float(check.frequencies[k]) for k in np.argsort(-measure)[:2] if measure[k] > DECOUPLING_MARGIN]
+        found.extend(f for f in worst if f not in found)
+        tuner.report(f"refined check: worst {check.measure:.3f} of the limits")
+        if check.measure <= 1.0 or (np.max(np.abs(z - before)) < 1e-3 and not worst):
             break
 
     tuner.report("measuring the tuned mount")
@@ -1190,8 +1193,10 @@ def tune_mount(
             decouple_loss_limit=loss_limit,
             decouple_stiffness_ratio_limit=stiffness_ratio_limit,
         )
+        # the plain iteration, as in the search: the extrapolated one can fail here, or jump the
+        # disk onto a coexisting response (the bistability check below lists those)
         decoupling = _decoupling_check(
-            final, tuned, decouple_below, loss_limit, stiffness_ratio_limit, FREQUENCY_RANGE, 20, True
+            rig, tuned, decouple_below, loss_limit, stiffness_ratio_limit, FREQUENCY_RANGE, 20, True
         )
         reached["decouple_loss_angle"] = decoupling.worst_loss_angle
         reached["decouple_stiffness_ratio"] = decoupling.worst_stiffness_ratio
@@ -1213,10 +1218,10 @@ def tune_mount(
             message += f" (at a bound: {', '.join(at_bound)})"
         if "decouple_below" in missed and decoupling is not None and decoupling.failed:
             message += f"; no periodic response at {', '.join(f'{f:.3g}' for f in decoupling.failed)} Hz"
-    if decoupling is not None and decoupling.plain_iteration:
+    if bistable is not None and bistable.bistable:
         message += (
-            f"; at the decouple amplitude {len(decoupling.plain_iteration)} of {len(decoupling.frequencies)} "
-            "points converged only without the steady-state extrapolation (mount-stiffness reports them failed)"
+            f"; bistable at the decouple amplitude near {', '.join(f'{f:.3g}' for f, _ in bistable.responses)} Hz "
+            "(the reached values are the responses from rest)"
         )
     if peak.at_edge:
         message += "; the loss angle is largest at an end of the range (no interior peak)"
