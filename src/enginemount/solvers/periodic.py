@@ -30,7 +30,7 @@ Everything runs in compiled code; the Python wrapper only allocates and reads th
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit, types
@@ -119,6 +119,9 @@ def steady_state(
     info[INFO_WINDOW] = 1.0
     start = 0  # first period of the current run of comparable periods (reset by a jump)
     last_jump = -10
+    allow_jump = extrapolate
+    before_jump = np.empty(n)  # scaled state the last jump started from
+    change_before_jump = math.inf  # the one-period Poincare change that the jump acted on
     for k in range(max_periods):
         age_k = k - start
         t_start = t0 + k * period
@@ -165,6 +168,27 @@ def steady_state(
         for i in range(n):
             biggest = max(biggest, swing_hi[i] - swing_lo[i])
         floor = max(1e-3 * biggest, 1e-300)
+        if k == last_jump + 1:
+            # check the jump: one period on from the extrapolated state, the Poincare change
+            # must be smaller than the change the jump acted on; otherwise the contraction was
+            # not the linear one Aitken assumes (a slowly drifting decoupler, another basin of
+            # attraction), so go back to where the jump started and iterate plainly from there
+            after = 0.0
+            for i in range(n):
+                swing = max(swing_hi[i] - swing_lo[i], floor)
+                after = max(after, abs(z[i] - ends[MAX_MULTIPLE - 1, i]) / swing)
+            if not after < change_before_jump:
+                allow_jump = 0
+                for i in range(n):
+                    z[i] = before_jump[i]
+                for row in range(MAX_MULTIPLE + 1):
+                    for i in range(n):
+                        ends[row, i] = z[i]
+                    for m in range(MAX_MULTIPLE + 1):
+                        changes[m, row] = math.inf
+                start = k + 1
+                info[INFO_PERIODS] = k + 1
+                continue
         # change over m periods of the Poincare map (and, for m = 1, of the first harmonics)
         for m in range(1, MAX_MULTIPLE + 1):
             if age_k + 1 < m:
@@ -238,7 +262,7 @@ def steady_state(
         # lies r / (1 - r) times the last step further on. (A complex pair of multipliers
         # turns the steps, so they are not parallel and no jump is made.) The criterion
         # above still has to be met by the periods after the jump.
-        if extrapolate != 0 and k - last_jump >= 4 and age_k >= 3 and changes[1, 0] > tolerance:
+        if allow_jump != 0 and k - last_jump >= 4 and age_k >= 3 and changes[1, 0] > tolerance:
             dot = 0.0
             norm_old = 0.0
             norm_new = 0.0
@@ -257,7 +281,9 @@ def steady_state(
                     residual += (new - r * old) ** 2
                 if 0.3 < abs(r) < 0.995 and residual < 4e-4 * norm_new:
                     factor = r / (1.0 - r)
+                    change_before_jump = changes[1, 0]
                     for i in range(n):
+                        before_jump[i] = z[i]
                         z[i] += factor * (ends[MAX_MULTIPLE, i] - ends[MAX_MULTIPLE - 1, i])
                     for row in range(MAX_MULTIPLE + 1):
                         for i in range(n):
@@ -296,7 +322,13 @@ class SteadyStateSettings:
     extrapolate
         Jump ahead along a steadily contracting sequence of periods (Aitken extrapolation of
         the Poincare map); the steady-state criterion is then checked on the periods after
-        the jump, so the result is that of the plain iteration, reached sooner.
+        the jump, so the result is that of the plain iteration, reached sooner. A jump is
+        checked one period later: if the Poincare change from the extrapolated state is not
+        smaller than the change the jump acted on, the run goes back to the state the jump
+        started from and iterates plainly (a freely drifting decoupler is not the linear
+        contraction Aitken assumes, and a long jump can leave the basin of the response the
+        plain iteration reaches). A run that still finds no steady state is repeated without
+        extrapolation.
     """
 
     rtol: float = 1e-7
@@ -392,7 +424,35 @@ def run_steady_state(
     initial_step: float = 0.0,
     n_kinematic: int = 0,
 ) -> PeriodicResponse:
-    """Run :func:`steady_state` from ``t = 0`` and package its result."""
+    """Run :func:`steady_state` from ``t = 0`` and package its result.
+
+    With ``settings.extrapolate``, a run that fails or does not converge is repeated without
+    extrapolation from the same start (see :class:`SteadyStateSettings`).
+    """
+    response = _run_once(
+        rhs, jac, output, parameters, initial_state, period, n_outputs, scale, settings, initial_step, n_kinematic
+    )
+    if settings.extrapolate and not (response.status == rb.SUCCESS and response.converged):
+        plain = replace(settings, extrapolate=False)
+        response = _run_once(
+            rhs, jac, output, parameters, initial_state, period, n_outputs, scale, plain, initial_step, n_kinematic
+        )
+    return response
+
+
+def _run_once(
+    rhs: object,
+    jac: object,
+    output: object,
+    parameters: np.ndarray,
+    initial_state: np.ndarray,
+    period: float,
+    n_outputs: int,
+    scale: np.ndarray,
+    settings: SteadyStateSettings,
+    initial_step: float,
+    n_kinematic: int,
+) -> PeriodicResponse:
     n = initial_state.shape[0]
     m = settings.samples_per_period
     samples = np.empty((MAX_MULTIPLE * m, n_outputs))
