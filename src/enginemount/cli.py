@@ -438,7 +438,13 @@ def calibrate_command(
     if out is not None:
         check_writable(out, "--out")
     base = loading.load_vehicle(vehicle)
-    result = calibrate(base.model, targets, regularisation=regularisation, base_name=base.origin)  # type: ignore[arg-type]
+    result = calibrate(
+        base.model,
+        targets,
+        regularisation=regularisation,
+        base_name=base.origin,
+        sized_to_rate=base.sized_to_rate,  # type: ignore[arg-type]
+    )
     click.echo(f"calibrated {base.origin}: {'converged' if result.success else 'NOT converged: ' + result.message}")
     click.echo(f"{'target rad/s':>13} {'fitted rad/s':>13} {'error %':>8}")
     for t, f in zip(result.targets, result.fitted, strict=True):

@@ -142,11 +142,25 @@ def test_calibration_reruns_to_the_shipped_rates() -> None:
 
     shipped = load_vehicle("paper").model
     record = shipped.calibration
+    source = load_vehicle("paper-source")
+    assert source.sized_to_rate == ("right", "rear", "left")
     result = calibrate(
-        load_vehicle("paper-source").model, np.array(record.target_frequencies), regularisation=record.regularisation
+        source.model,
+        np.array(record.target_frequencies),
+        regularisation=record.regularisation,
+        sized_to_rate=source.sized_to_rate,
     )
     for name, mount in shipped.mounts.items():
         # the file stores 6 significant digits
         np.testing.assert_allclose(result.rates[name], mount.rates, rtol=1e-5)
     assert result.residual == pytest.approx(record.residual, rel=1e-3)
-    assert result.residual < 0.02
+    assert result.residual < 0.01
+
+
+def test_shipped_vehicle_meets_table_1_within_one_percent() -> None:
+    """The engine modes of ``paper`` as ``enginemount modes`` computes them, each mount's fluid
+    part sized to its fitted rate, lie within 1 % of Table 1 (30, 31, 41, 48, 68, 78 rad/s)."""
+    model = vm.build_model(load_vehicle("paper").model, "hydraulic")
+    engine = modal.engine_modes([m for m in modal.all_modes(model) if m.kind == "undamped"])
+    found = np.array([m.frequency for m in engine])
+    np.testing.assert_allclose(found, [30.0, 31.0, 41.0, 48.0, 68.0, 78.0], rtol=0.01)

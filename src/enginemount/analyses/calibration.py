@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import Collection
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -69,8 +70,16 @@ def calibrate(
     *,
     regularisation: float = DEFAULT_REGULARISATION,
     base_name: str = "",
+    sized_to_rate: Collection[str] = (),
 ) -> CalibrationResult:
-    """Fit the mount rates of ``vehicle`` to the target engine-mode frequencies [rad/s]."""
+    """Fit the mount rates of ``vehicle`` to the target engine-mode frequencies [rad/s].
+
+    A hydraulic mount's low-frequency axial rate is k_r + A_p^2 / (C1 + C2)
+    (:meth:`~enginemount.model.vehicle.MountModel.low_frequency_axial_rate`). For the mounts named
+    in ``sized_to_rate`` (:attr:`~enginemount.params.loading.ParameterSet.sized_to_rate`) the
+    fluid part is sized to the rate (docs/hydraulic-mount.md), so that whole rate scales with the
+    fitted rubber rate; for the others the fluid's share stays fixed while k_r is fitted.
+    """
     targets = np.sort(np.asarray(targets, dtype=float))
     if targets.size == 0 or targets.size > 6:
         raise InputError(f"target frequencies: {targets.tolist()}: give 1 to 6 values (the engine has 6 DOF)")
@@ -80,25 +89,34 @@ def calibrate(
         raise InputError(f"regularisation = {regularisation!r}: must be >= 0")
     model = build_model(vehicle)
     fixed = model.stiffness.copy()
-    terms = []  # (mount, axis, base rate, outer product)
+    unknown = sorted(set(sized_to_rate) - {m.name for m in model.mounts})
+    if unknown:
+        raise InputError(f"sized_to_rate: {unknown} are not mounts of the vehicle")
+    terms = []  # (mount, axis, base rubber rate, base rate in the stiffness matrix, outer product)
     fluid = np.zeros((N_DOF, N_DOF))
     for m in model.mounts:
         ab = m.local_kinematics
         for axis in range(3):
             outer = np.outer(ab[axis], ab[axis])
             rate = float(m.rates[axis])
+            effective = rate
             if m.hydraulic and axis == 2:
-                rate = m.layout.hydraulic.rubber_stiffness
-                fluid += (m.low_frequency_axial_rate() - rate) * outer
+                # the model's linear stiffness leaves out a hydraulic mount's axis w
+                rate = effective = m.layout.hydraulic.rubber_stiffness
+                if m.name in sized_to_rate:
+                    effective = m.low_frequency_axial_rate()
+                else:
+                    fluid += (m.low_frequency_axial_rate() - rate) * outer
             else:
                 fixed -= rate * outer
-            terms.append((m.name, axis, rate, outer))
+            terms.append((m.name, axis, rate, effective, outer))
     fixed += fluid
     base_rates = np.array([t[2] for t in terms])
-    outers = np.array([t[3] for t in terms])
+    effective_rates = np.array([t[3] for t in terms])
+    outers = np.array([t[4] for t in terms])
 
     def stiffness(x: np.ndarray) -> np.ndarray:
-        return fixed + np.tensordot(base_rates * np.exp(x), outers, axes=1)
+        return fixed + np.tensordot(effective_rates * np.exp(x), outers, axes=1)
 
     def residuals(x: np.ndarray) -> np.ndarray:
         omega = _engine_frequencies(model.mass, stiffness(x), targets.size)
@@ -111,7 +129,7 @@ def calibrate(
     fitted = _engine_frequencies(model.mass, stiffness(solution.x), targets.size)
     rates: dict[str, np.ndarray] = {}
     base: dict[str, np.ndarray] = {}
-    for (name, axis, rate, _), x in zip(terms, solution.x, strict=True):
+    for (name, axis, rate, _, _), x in zip(terms, solution.x, strict=True):
         rates.setdefault(name, np.zeros(3))[axis] = rate * math.exp(x)
         base.setdefault(name, np.zeros(3))[axis] = rate
     return CalibrationResult(
@@ -132,9 +150,10 @@ def calibrated_table(base: str | Path, result: CalibrationResult, *, name: str, 
     path, origin = locate(base, "vehicle")
     with path.open("rb") as handle:
         data = tomllib.load(handle)
+    base_set = _plain(data.get("name", origin))
     data["name"] = name
     data["description"] = (
-        f"{_plain(data.get('name', origin))} with the mount rates fitted to undamped engine modes at "
+        f"{base_set} with the mount rates fitted to undamped engine modes at "
         f"{', '.join(f'{t:g}' for t in result.targets)} rad/s (enginemount calibrate)"
     )
     for mount, rates in result.rates.items():
@@ -182,5 +201,7 @@ def write_calibrated(table: dict[str, Any], out: str | Path) -> ParameterSet:
         "vehicle",
         out,
         "Written by enginemount calibrate: the base set with fitted mount rates.\n"
-        "Do not edit the rates by hand; rerun the command recorded in [calibration].",
+        "Do not edit the rates by hand; rerun the command recorded in [calibration].\n"
+        "Everything else is the base set's (named in [calibration]); its comments say why, for\n"
+        "example why each mount's hydraulic part is what it is.",
     )

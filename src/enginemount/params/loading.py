@@ -70,12 +70,16 @@ class ParameterSet:
         Field path (dotted) to the source text recorded in the file.
     derived
         Field path to a note, for values derived rather than given (geometry, defaults).
+    sized_to_rate
+        Names of the vehicle's mounts whose fluid part is sized to their axial rate
+        (``size_to_rate = true``): their fluid part follows the rate when it changes.
     """
 
     model: BaseModel
     origin: str
     sources: dict[str, str] = field(default_factory=dict)
     derived: dict[str, str] = field(default_factory=dict)
+    sized_to_rate: tuple[str, ...] = ()
 
     def rows(self) -> list[tuple[str, Any, str, str]]:
         """(path, SI value, unit, source) for every leaf value."""
@@ -379,7 +383,12 @@ def _size_to_rate(
 
 
 def _prepare(
-    data: dict[str, Any], kind: Kind, collector: _Collector, sources: dict[str, str], derived: dict[str, str]
+    data: dict[str, Any],
+    kind: Kind,
+    collector: _Collector,
+    sources: dict[str, str],
+    derived: dict[str, str],
+    sized: list[str],
 ) -> dict[str, Any]:
     data = dict(data)
     if kind == "mount":
@@ -401,6 +410,8 @@ def _prepare(
             prefix = f"mounts.{name}"
             if "hydraulic" in mount:
                 own = mount["hydraulic"]
+                if isinstance(own, dict) and own.get("size_to_rate") is True:
+                    sized.append(name)
                 resolved = _resolve_hydraulic(
                     own, f"{prefix}.hydraulic", collector, sources, derived, axial_rate=_axial_rate(mount)
                 )
@@ -438,7 +449,8 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
     collector = _Collector(origin)
     sources: dict[str, str] = {}
     data = _strip_sources(data, "", sources)
-    data = _prepare(data, kind, collector, sources, derived := {})
+    sized: list[str] = []
+    data = _prepare(data, kind, collector, sources, derived := {}, sized)
     model_cls: type[BaseModel] = VehicleParameters if kind == "vehicle" else MountFile
     model = None
     try:
@@ -456,7 +468,7 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
         for prefix, note in records.items():
             if path.startswith(prefix) and path not in sources:
                 derived[path] = note
-    return ParameterSet(model=model, origin=origin, sources=sources, derived=derived)
+    return ParameterSet(model=model, origin=origin, sources=sources, derived=derived, sized_to_rate=tuple(sized))
 
 
 def load(name_or_path: str | Path | None, kind: Kind) -> ParameterSet:
