@@ -92,7 +92,8 @@ def test_params_text_and_json() -> None:
     code, stdout, _ = _run("params", "--vehicle", "paper", "--json")
     data = json.loads(stdout)
     assert data["units"]["mounts.right.hydraulic.track_inertia"] == "kg/m^4"
-    assert data["parameters"]["mounts"]["right"]["hydraulic"]["decoupler_gap"] == pytest.approx(5e-4)
+    gap = json.loads(_run("params", "--mount-file", "default", "--json")[1])["parameters"]["hydraulic"]["decoupler_gap"]
+    assert data["parameters"]["mounts"]["right"]["hydraulic"]["decoupler_gap"] == pytest.approx(gap)  # sizing keeps it
     code, stdout, _ = _run("params", "--mount-file", "geometry-example", "--json")
     assert code == 0 and "derived" not in json.loads(stdout)  # derived values show as sources
     assert "derived from hydraulic.geometry" in json.loads(stdout)["sources"]["hydraulic.track_inertia"]

@@ -36,7 +36,11 @@ def test_builtins_load_with_sources() -> None:
     assert vehicle.origin == "built-in paper"
     rows = {path: (value, unit, source) for path, value, unit, source in vehicle.rows()}
     value, unit, source = rows["mounts.right.hydraulic.track_inertia"]
-    assert value == pytest.approx(4.2e6) and unit == "kg/m^4" and "parameters.md" in source
+    default = loading.load_mount("default").model.hydraulic
+    scale = rows["mounts.right.rates"][0][2] / default.rubber_stiffness
+    assert value == pytest.approx(default.track_inertia * scale) and unit == "kg/m^4"
+    assert "sized to the mount's rate" in source and "tune-mount" in source
+    assert rows["mounts.right.position"][0] == pytest.approx([0.0135, -0.389, 0.203])
     # the rubber part along w is the mount's own main-axis rate
     assert rows["mounts.right.hydraulic.rubber_stiffness"][0] == pytest.approx(rows["mounts.right.rates"][0][2])
     assert "rates[2]" in rows["mounts.right.hydraulic.rubber_stiffness"][2]
@@ -74,7 +78,7 @@ def test_file_path_works_where_a_name_does(tmp_path: Path) -> None:
 
 def test_base_with_override(tmp_path: Path) -> None:
     path = tmp_path / "soft.toml"
-    path.write_text('[hydraulic]\nbase = "default"\nrubber_stiffness = "150 kN/m"\n')
+    path.write_text('[hydraulic]\nbase = "geometry-start"\nrubber_stiffness = "150 kN/m"\n')
     mount = loading.load_mount(path).model.hydraulic  # type: ignore[attr-defined]
     assert mount.rubber_stiffness == pytest.approx(1.5e5)
     assert mount.track_inertia == pytest.approx(4.2e6)

@@ -23,7 +23,10 @@ def _vehicle_table() -> dict[str, Any]:
 
 
 def _with_rear(hydraulic: Any) -> dict[str, Any]:
+    """paper-source with the rear mount's hydraulic table replaced and the others unsized."""
     data = copy.deepcopy(_vehicle_table())
+    for mount in data["mounts"].values():
+        mount["hydraulic"] = {"base": "default"}
     data["mounts"]["rear"]["hydraulic"] = hydraulic
     return data
 
@@ -65,7 +68,7 @@ def test_vehicle_mount_sized_to_its_rate() -> None:
     mount = loaded.model.mounts["rear"]
     base = loading.load_mount("default").model.hydraulic
     s = mount.rates[2] / base.rubber_stiffness
-    assert s == pytest.approx(140e3 / 200e3)
+    assert s == pytest.approx(140e3 / base.rubber_stiffness)
     assert mount.hydraulic.rubber_stiffness == mount.rates[2]
     assert mount.hydraulic.upper_chamber_compliance == pytest.approx(base.upper_chamber_compliance / s, rel=1e-15)
     assert mount.hydraulic.track_inertia == pytest.approx(base.track_inertia * s, rel=1e-15)
@@ -77,7 +80,7 @@ def test_vehicle_mount_sized_to_its_rate() -> None:
     # the other mounts are untouched, and params shows the derivation as the source
     assert loaded.model.mounts["left"].hydraulic.track_inertia == base.track_inertia
     source = dict((p, s) for p, _, _, s in loaded.rows())["mounts.rear.hydraulic.track_inertia"]
-    assert "sized to the mount's rate" in source and "x s" in source and "0.7" in source
+    assert "sized to the mount's rate" in source and "x s" in source and f"{s:.6g}" in source
     source = dict((p, s) for p, _, _, s in loaded.rows())["mounts.rear.hydraulic.lower_chamber_compliance"]
     assert "/ s" in source
 
@@ -92,7 +95,8 @@ def test_keys_beside_size_to_rate_override_the_sized_values() -> None:
 def test_own_rubber_stiffness_sets_the_scale() -> None:
     own = {"base": "default", "size_to_rate": True, "rubber_stiffness": "100 kN/m"}
     mount = loading.from_dict(_with_rear(own), "vehicle").model.mounts["rear"]
-    assert mount.hydraulic.track_inertia == pytest.approx(4.2e6 * 0.5, rel=1e-15)
+    base = loading.load_mount("default").model.hydraulic
+    assert mount.hydraulic.track_inertia == pytest.approx(base.track_inertia * 100e3 / base.rubber_stiffness, rel=1e-15)
 
 
 @pytest.mark.parametrize(
