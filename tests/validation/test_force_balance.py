@@ -8,12 +8,15 @@ engine_z at every frequency.
 
 What limits the check is the Fourier analysis of the sampled period: engine_z is smooth, but
 the hydraulic mounts' force has sharp content from the decoupler's flow stop, and with N samples
-per period its harmonics N - 1 and N + 1 alias into the first. Measured on the default vehicle
-(hydraulic mounts, 5 mm road, 3 Hz, integrator rtol 1e-8): |F_63| and |F_65| are 1.3e-4 and
-1.7e-4 of |F_1|, and the residual |F_z - M_e w^2 Z_e| / |F_z| is 2.8e-4 with 64 samples, 1.4e-5
-with 128 and 3.7e-7 with 256 (1.2e-7 at 10 Hz). With the sweep's default settings (rtol 1e-4,
-128 samples) it was at most 4.5e-5 over the 30 points of ``reproduce`` (rubber mounts, which
-have no aliasing, 1.6e-5: the integrator's floor); with 64 samples it was 5.2e-4.
+per period its harmonics N - 1 and N + 1 alias into the first. Measured on the vehicle with the
+geometry-start mounts (hydraulic, 5 mm road, 3 Hz, integrator rtol 1e-8): |F_63| and |F_65| were
+1.3e-4 and 1.7e-4 of |F_1|, and the residual |F_z - M_e w^2 Z_e| / |F_z| 2.8e-4 with 64 samples,
+1.4e-5 with 128 and 3.7e-7 with 256. On the default vehicle with its designed, sized mounts
+(sharper flow stop at the gap) it is, at 3 and 10 Hz: 1.7e-5 and 1.6e-5 with 128 samples,
+4.4e-6 and 5.3e-6 with 256, 6.1e-7 and 2.2e-6 with 512, 2.6e-8 and 7.5e-7 with 1024: it falls
+with the sampling, as aliasing does. With the sweep's default settings (rtol 1e-4, 128 samples)
+it was at most 4.5e-5 over the 30 points of ``reproduce`` (rubber mounts, which have no
+aliasing, 1.6e-5: the integrator's floor); with 64 samples it was 5.2e-4.
 """
 
 from __future__ import annotations
@@ -44,11 +47,12 @@ def _residual(sweep, kind: str, mass: float) -> np.ndarray:
 
 
 def test_force_balance_holds_to_the_aliasing_of_256_samples(vehicle) -> None:
-    """Integrated tightly and sampled 256 times a period: the identity to 2e-6 (measured
-    3.7e-7 and 1.2e-7), complex, so the sign and the phase are checked as well."""
+    """Integrated tightly and sampled 256 times a period: the identity to 1e-5 (measured
+    4.4e-6 and 5.3e-6, see the module docstring), complex, so the sign and the phase are
+    checked as well."""
     strict = SweepSettings(SteadyStateSettings(rtol=1e-8, atol=1e-10, tolerance=1e-7, samples_per_period=256))
     sweep = road_sweep(vehicle, [3.0, 10.0], mount_types=["hydraulic"], settings=strict)
-    np.testing.assert_array_less(_residual(sweep, "hydraulic", vehicle.engine.mass), 2e-6)
+    np.testing.assert_array_less(_residual(sweep, "hydraulic", vehicle.engine.mass), 1e-5)
 
 
 def test_force_ratio_equals_engine_z_ratio_at_the_default_settings(vehicle) -> None:
