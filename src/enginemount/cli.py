@@ -783,7 +783,7 @@ _common_sweep_options = [
     click.option("--quiet", is_flag=True, help="No progress bar."),
     click.option("--tolerance", default=1e-4, show_default=True, type=float,
                  help="Steady-state tolerance (estimated remaining relative change)."),
-    click.option("--rtol", default=1e-5, show_default=True, type=float, help="Integrator relative tolerance."),
+    click.option("--rtol", default=3e-5, show_default=True, type=float, help="Integrator relative tolerance."),
     click.option("--max-periods", default=2000, show_default=True, type=int,
                  help="Periods after which a point without a steady state is declared failed."),
 ]  # fmt: skip

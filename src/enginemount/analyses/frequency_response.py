@@ -51,7 +51,7 @@ SAMPLES_PER_PERIOD = 128
 
 
 def _default_steady_state() -> SteadyStateSettings:
-    return SteadyStateSettings(rtol=1e-5, atol=1e-7, tolerance=1e-4, samples_per_period=SAMPLES_PER_PERIOD)
+    return SteadyStateSettings(rtol=3e-5, atol=3e-7, tolerance=1e-4, samples_per_period=SAMPLES_PER_PERIOD)
 
 
 @dataclass(frozen=True)
@@ -59,14 +59,15 @@ class SweepSettings:
     """Numerical settings of a time-domain sweep (documented defaults, not physics).
 
     The default steady-state tolerance (1e-4 estimated remaining change) and integrator
-    tolerance (rtol 1e-5; RODAS4's error estimate is conservative: at 5 and 20 Hz the first
+    tolerance (rtol 3e-5; RODAS4's error estimate is conservative: at 5 and 20 Hz the first
     harmonic moved by 2e-6 against rtol 1e-8) keep each amplitude within 0.2% of a run 100
     times stricter in both (``tests/validation/test_sweep_verification.py``). The integrator
-    runs ten times tighter than the steady-state tolerance so that its own noise between periods
-    stays below what the steady-state test must resolve: at rtol 1e-4 the default vehicle's
-    hydraulic point at 20 Hz (a sharp flow stop at the decoupler's gap) changed by 6e-5 to 3e-4
-    from period to period without contracting and found no steady state in 8000 periods; at
-    rtol 1e-5 it settled in 94.
+    runs tighter than the steady-state tolerance so that its own noise between periods stays
+    below what the steady-state test must resolve: at rtol 1e-4 the default vehicle's hydraulic
+    point at 20 Hz (a sharp flow stop at the decoupler's gap) changed by 6e-5 to 3e-4 from
+    period to period without contracting and found no steady state in 8000 periods; at rtol
+    5e-5, 3e-5 and 1e-5 the 16-point hydraulic sweep 0.5-20 Hz settled everywhere, in 786 to
+    792 periods in all (2.0, 2.2 and 3.3 s on 2 threads). 3e-5 keeps a margin of three.
 
     Samples per period (:data:`SAMPLES_PER_PERIOD`, 128): over whole periods the DFT of N
     samples gives harmonic k exactly up to aliasing of harmonics N - k, N + k, 2N - k, ...
