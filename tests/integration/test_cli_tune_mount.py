@@ -91,6 +91,28 @@ def test_tune_writes_a_mount_that_meets_what_it_records(tmp_path: Path, linear_b
         assert len(list(csv.DictReader(handle))) == 3
 
 
+def test_decoupling_target_from_the_default(tmp_path: Path) -> None:
+    """The decoupling path end to end, from the designed default (already near its targets, so
+    the search is short): each limit's own verdict is printed, and the file's record agrees with
+    a fresh decoupling check of the written mount."""
+    from enginemount.analyses.mount_tuning import decoupling_check
+
+    out = tmp_path / "decoupled.toml"
+    code, stdout, stderr = _run(
+        "tune-mount", "--base", "default", "--peak-frequency", "7.64Hz", "--design-amplitude", "1mm",
+        "--decouple-below", "0.1mm", "--no-bistability", "--workers", "2", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0, stderr
+    lines = {line.split("  ")[0]: line for line in stdout.splitlines()}
+    assert lines["loss angle at 0.1 mm, 1-50 Hz [deg]"].rstrip().endswith("yes")
+    assert lines["|K*| / static rate there"].rstrip().endswith("yes")
+    tuned = load_mount(out).model
+    assert tuned.tuning.met["decouple_below"] is True
+    check = decoupling_check(tuned.hydraulic, 1e-4, workers=2)
+    assert check.decoupled
+    assert check.worst_loss_angle == pytest.approx(tuned.tuning.reached["decouple_loss_angle"], abs=0.05)
+
+
 def test_geometry_route_writes_the_tuned_geometry(tmp_path: Path) -> None:
     out = tmp_path / "tuned.toml"
     code, stdout, stderr = _run(

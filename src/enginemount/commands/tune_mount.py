@@ -208,15 +208,21 @@ def tune_mount_command(
     rows.append(("peak |K*| / static rate", None, peak.stiffness_ratio, None))
     if result.decoupling is not None:
         d = result.decoupling
+        # each limit's own verdict; both (and a steady state at every point) make decouple_below
         rows.append(
-            (f"loss angle at {1e3 * d.amplitude:g} mm, 1-50 Hz [deg]", f"<= {d.loss_limit:g}", d.worst_loss_angle, None)
+            (
+                f"loss angle at {1e3 * d.amplitude:g} mm, 1-50 Hz [deg]",
+                f"<= {d.loss_limit:g}",
+                d.worst_loss_angle,
+                d.worst_loss_angle <= d.loss_limit,
+            )
         )
         rows.append(
             (
                 "|K*| / static rate there",
                 f"<= {d.stiffness_ratio_limit:g}",
                 d.worst_stiffness_ratio,
-                result.met["decouple_below"],
+                d.worst_stiffness_ratio <= d.stiffness_ratio_limit,
             )
         )
     for label, wanted, reached, met in rows:
