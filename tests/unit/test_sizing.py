@@ -80,9 +80,13 @@ def test_vehicle_mount_sized_to_its_rate() -> None:
     # the other mounts are untouched, and params shows the derivation as the source
     assert loaded.model.mounts["left"].hydraulic.track_inertia == base.track_inertia
     source = dict((p, s) for p, _, _, s in loaded.rows())["mounts.rear.hydraulic.track_inertia"]
-    assert "sized to the mount's rate" in source and "x s" in source and f"{s:.6g}" in source
+    assert source.startswith(
+        f"sized to the mount's rate: {base.track_inertia:.6g} kg/m^4 of built-in default x s, "
+        f"s = k_w / k_r(base) = {mount.rates[2]:.6g} / {base.rubber_stiffness:.6g} = {s:.6g} "
+        "(docs/hydraulic-mount.md, sizing by similarity); base: "
+    )
     source = dict((p, s) for p, _, _, s in loaded.rows())["mounts.rear.hydraulic.lower_chamber_compliance"]
-    assert "/ s" in source
+    assert f"{base.lower_chamber_compliance:.6g} m^5/N of built-in default / s, s = " in source
 
 
 def test_keys_beside_size_to_rate_override_the_sized_values() -> None:
@@ -132,3 +136,10 @@ def test_schema_describes_size_to_rate() -> None:
     schema = loading.json_schema("vehicle")
     prop = schema["$defs"]["HydraulicMountParameters"]["properties"]["size_to_rate"]
     assert prop["type"] == "boolean"
+
+
+def test_an_invalid_base_is_reported_at_its_path(tmp_path) -> None:
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[hydraulic]\nbase = "default"\ndecoupler_area = "5e-3 m^2"\n')  # larger than A_p
+    text = _problems(_with_rear({"base": str(bad), "size_to_rate": True}))
+    assert "mounts.rear.hydraulic.base" in text and "decoupler_area" in text and "pumping_area" in text

@@ -111,7 +111,6 @@ def calibrate(
                 fixed -= rate * outer
             terms.append((m.name, axis, rate, effective, outer))
     fixed += fluid
-    base_rates = np.array([t[2] for t in terms])
     effective_rates = np.array([t[3] for t in terms])
     outers = np.array([t[4] for t in terms])
 
@@ -124,7 +123,7 @@ def calibrate(
 
     bound = math.log(RATE_FACTOR)
     solution = scipy.optimize.least_squares(
-        residuals, np.zeros(base_rates.size), bounds=(-bound, bound), method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12
+        residuals, np.zeros(len(terms)), bounds=(-bound, bound), method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12
     )
     fitted = _engine_frequencies(model.mass, stiffness(solution.x), targets.size)
     rates: dict[str, np.ndarray] = {}

@@ -370,8 +370,7 @@ def _size_to_rate(
         if exponent == 0 or key in overridden:
             continue
         sized[key] = value
-        extra = fields[key].json_schema_extra
-        unit = str(extra.get("unit", "")) if isinstance(extra, dict) else ""
+        unit = fields[key].json_schema_extra["unit"]  # type: ignore[index]  # every quantity field has one
         operation = "x s" if exponent == 1 else "/ s"
         base_source = sources.get(f"{path}.{key}", "")
         sources[f"{path}.{key}"] = (
