@@ -110,6 +110,19 @@ def test_force_balance_holds_on_a_sweep_that_obeys_it_and_not_on_one_that_does_n
     flipped = sweep.copy(deep=True)
     flipped["transmitted_force_z_phase"].values[0] += 180.0
     assert findings.force_balance(flipped, MASS).residual["hydraulic"].min() == pytest.approx(2.0)
+    assert balance.engine_mass == MASS
+    np.testing.assert_array_equal(balance.frequency, sweep["frequency"].values)
+    assert balance.ratio_deviation[2] == pytest.approx(0.01)
+
+
+def test_force_balance_of_a_sweep_without_a_single_finished_point() -> None:
+    sweep = _sweep()
+    sweep["engine_z"].values[0] = np.nan  # every hydraulic point failed
+    with np.errstate(all="raise"):  # the NaN points are expected, not warned about
+        balance = findings.force_balance(sweep, MASS)
+    worst, where = balance.max_ratio_deviation
+    assert np.isnan(worst) and np.isnan(where)
+    assert np.isnan(balance.ratio_deviation).all()
 
 
 def test_read_fully_per_mount_forces_and_text_from_the_numbers() -> None:
