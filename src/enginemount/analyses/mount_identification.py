@@ -81,26 +81,7 @@ from enginemount.solvers.periodic import SteadyStateSettings
 COLUMNS = ("amplitude_m", "frequency_hz", "stiffness_n_per_m", "loss_angle_deg")
 
 #: Parameters that may be fitted: every numeric field of :class:`HydraulicMountParameters`.
-FITTABLE = (
-    "rubber_stiffness",
-    "rubber_damping",
-    "upper_chamber_compliance",
-    "lower_chamber_compliance",
-    "track_inertia",
-    "track_resistance",
-    "track_turbulent_resistance",
-    "decoupler_inertia",
-    "decoupler_resistance",
-    "decoupler_turbulent_resistance",
-    "pumping_area",
-    "decoupler_area",
-    "stop_resistance",
-    "stop_position_scale",
-    "stop_flow_scale",
-    "decoupler_gap",
-    "area_switch_width",
-    "area_switch_pressure",
-)
+FITTABLE = tuple(name for name in HydraulicMountParameters.model_fields if name != "decoupler_mode")
 
 #: Fitted when ``fit`` is not given: the rubber rate (the low-frequency |K*|), the upper
 #: chamber's compliance (the locked-track hardening A_p^2/C1 above the track resonance),
