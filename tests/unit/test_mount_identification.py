@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from enginemount.analyses import mount_identification as mi
-from enginemount.analyses.dynamic_stiffness import dynamic_stiffness
+from enginemount.analyses.dynamic_stiffness import dynamic_stiffness, rig_stiffness
 from enginemount.errors import InputError
 from enginemount.params.loading import load_mount
 from enginemount.solvers.periodic import SteadyStateSettings
@@ -147,7 +147,7 @@ def test_rig_stiffness_at_scattered_points_equals_the_grid_of_dynamic_stiffness(
     settings = SteadyStateSettings(tolerance=1e-4, rtol=1e-6, atol=1e-8)
     grid = dynamic_stiffness(default_mount, [1e-3, 1e-4], [3.0, 9.0], settings=settings, workers=2)
     points = [(1e-4, 9.0), (1e-3, 3.0)]
-    k = mi.rig_stiffness([default_mount], points, settings=settings, workers=2)[0]
+    k = rig_stiffness([default_mount], points, settings=settings, workers=2)[0]
     for (a, f), value in zip(points, k, strict=True):
         expected = grid.sel(amplitude=a, frequency=f).isel(branch=0)
         assert abs(value) == pytest.approx(float(expected["stiffness"]), rel=1e-14)  # the same run

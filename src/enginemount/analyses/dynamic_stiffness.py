@@ -101,6 +101,43 @@ def _run_point(
     return PointResult(amplitude, frequency, start, stiffness, response)
 
 
+def rig_stiffness(
+    mounts: Sequence[HydraulicMountParameters],
+    points: Sequence[tuple[float, float]],
+    *,
+    settings: SteadyStateSettings | None = None,
+    workers: int | None = None,
+) -> np.ndarray:
+    """Complex K* [N/m] of each mount at each (amplitude [m], frequency [Hz]) point.
+
+    Each run starts from rest, as :func:`~enginemount.analyses.dynamic_stiffness.dynamic_stiffness`
+    does by default, and gives the same number; only the requested points are run (not the
+    full amplitude x frequency grid), all mounts and points in one pool of threads. A failed
+    run is NaN.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (len(mounts), len(points)), complex.
+    """
+    settings = settings or SteadyStateSettings()
+    packed = [hem.pack(m) for m in mounts]
+    tasks = [(m, p) for m in range(len(mounts)) for p in range(len(points))]
+
+    def run(task: tuple[int, int]) -> complex:
+        m, p = task
+        amplitude, frequency = points[p]
+        mount = mounts[m]
+        result = _run_point(mount, packed[m], amplitude, frequency, "rest", _initial_state(mount, "rest"), settings)
+        return result.stiffness if result.ok else complex(np.nan, np.nan)
+
+    out = np.empty((len(mounts), len(points)), dtype=complex)
+    with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
+        for (m, p), value in zip(tasks, pool.map(run, tasks), strict=True):
+            out[m, p] = value
+    return out
+
+
 def _check_inputs(amplitudes: Sequence[float], frequencies: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     a = distinct_positive(amplitudes, "amplitude", "m")
     f = distinct_positive(frequencies, "frequency", "Hz")

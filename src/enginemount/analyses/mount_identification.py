@@ -60,7 +60,6 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -69,9 +68,7 @@ import numpy as np
 import xarray as xr
 
 from enginemount import __version__
-from enginemount.analyses.dynamic_stiffness import _initial_state, _run_point
-from enginemount.analyses.inputs import worker_count
-from enginemount.components import hydraulic_mount as hem
+from enginemount.analyses.dynamic_stiffness import rig_stiffness
 from enginemount.errors import InputError
 from enginemount.params.loading import iter_leaves, load_mount
 from enginemount.params.schema import HydraulicMountParameters, MountFile
@@ -333,43 +330,6 @@ def _distinct_points(data: MeasuredStiffness) -> tuple[list[tuple[float, float]]
     for i, (a, f) in enumerate(zip(data.amplitude.tolist(), data.frequency.tolist(), strict=True)):
         where[i] = pairs.setdefault((a, f), len(pairs))
     return list(pairs), where
-
-
-def rig_stiffness(
-    mounts: Sequence[HydraulicMountParameters],
-    points: Sequence[tuple[float, float]],
-    *,
-    settings: SteadyStateSettings | None = None,
-    workers: int | None = None,
-) -> np.ndarray:
-    """Complex K* [N/m] of each mount at each (amplitude [m], frequency [Hz]) point.
-
-    Each run starts from rest, as :func:`~enginemount.analyses.dynamic_stiffness.dynamic_stiffness`
-    does by default, and gives the same number; only the requested points are run (not the
-    full amplitude x frequency grid), all mounts and points in one pool of threads. A failed
-    run is NaN.
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (len(mounts), len(points)), complex.
-    """
-    settings = settings or SteadyStateSettings()
-    packed = [hem.pack(m) for m in mounts]
-    tasks = [(m, p) for m in range(len(mounts)) for p in range(len(points))]
-
-    def run(task: tuple[int, int]) -> complex:
-        m, p = task
-        amplitude, frequency = points[p]
-        mount = mounts[m]
-        result = _run_point(mount, packed[m], amplitude, frequency, "rest", _initial_state(mount, "rest"), settings)
-        return result.stiffness if result.ok else complex(np.nan, np.nan)
-
-    out = np.empty((len(mounts), len(points)), dtype=complex)
-    with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
-        for (m, p), value in zip(tasks, pool.map(run, tasks), strict=True):
-            out[m, p] = value
-    return out
 
 
 # ------------------------------------------------------------------ the fit

@@ -46,10 +46,8 @@ reported met or not. Nothing is hidden: a target that the bounds do not allow is
 NOT reached with the value that was reached.
 
 Rig points start from rest with the settings of ``mount-stiffness`` (:class:`SteadyStateSettings`
-defaults). A point that finds no periodic steady state is run again without the Aitken
-extrapolation of the steady-state search (which can jump a freely floating decoupler onto a
-non-periodic orbit); such points are counted in ``plain_iteration`` of the checks, since
-``mount-stiffness`` shows them as failed.
+defaults); the search itself runs the plain steady-state iteration (no Aitken extrapolation),
+so that it always measures the response from rest.
 """
 
 from __future__ import annotations
@@ -57,7 +55,6 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -66,9 +63,7 @@ import numpy as np
 import scipy.optimize
 
 from enginemount import __version__
-from enginemount.analyses.dynamic_stiffness import _initial_state, _run_point, dynamic_stiffness
-from enginemount.analyses.inputs import worker_count
-from enginemount.components import hydraulic_mount as hem
+from enginemount.analyses.dynamic_stiffness import dynamic_stiffness, rig_stiffness
 from enginemount.components.hydraulic_mount import lumped_from_geometry
 from enginemount.errors import InputError, ParameterError
 from enginemount.params.fields import unit_of
@@ -157,41 +152,25 @@ def track_resonance(mount: HydraulicMountParameters) -> float:
 
 # ---------------------------------------------------------------- rig access
 class _Rig:
-    """Runs rig points from rest, counts them, and retries a failed one without extrapolation."""
+    """Runs rig points from rest (:func:`~enginemount.analyses.dynamic_stiffness.rig_stiffness`)
+    and counts them and the ones without a periodic steady state."""
 
     def __init__(self, settings: SteadyStateSettings | None, workers: int | None) -> None:
         self.settings = settings or SteadyStateSettings()
         self.workers = workers
         self.evaluations = 0
-        self.plain_iteration: list[tuple[float, float]] = []
         self.failures: list[tuple[float, float]] = []
-
-    def _one(self, mount: HydraulicMountParameters, packed: np.ndarray, amplitude: float, frequency: float) -> complex:
-        start = _initial_state(mount, "rest")
-        result = _run_point(mount, packed, amplitude, frequency, "rest", start, self.settings)
-        self.evaluations += 1
-        if result.ok:
-            return result.stiffness
-        if self.settings.extrapolate:
-            plain = replace(self.settings, extrapolate=False)
-            result = _run_point(mount, packed, amplitude, frequency, "rest", start, plain)
-            self.evaluations += 1
-            if result.ok:
-                self.plain_iteration.append((amplitude, frequency))
-                return result.stiffness
-        self.failures.append((amplitude, frequency))
-        return complex(math.nan, math.nan)
 
     def points(self, mount: HydraulicMountParameters, amplitude: float, frequencies: Sequence[float]) -> np.ndarray:
         """K* [N/m] at each frequency (NaN where no periodic steady state was found)."""
-        packed = hem.pack(mount)
-        freqs = [float(f) for f in frequencies]
-        with ThreadPoolExecutor(max_workers=worker_count(self.workers, len(freqs))) as pool:
-            values = list(pool.map(lambda f: self._one(mount, packed, amplitude, f), freqs))
-        return np.array(values, dtype=complex)
+        points = [(amplitude, float(f)) for f in frequencies]
+        values = rig_stiffness([mount], points, settings=self.settings, workers=self.workers)[0]
+        self.evaluations += len(points)
+        self.failures.extend(p for p, k in zip(points, values, strict=True) if not np.isfinite(k))
+        return values
 
     def point(self, mount: HydraulicMountParameters, amplitude: float, frequency: float) -> complex:
-        return self._one(mount, hem.pack(mount), amplitude, float(frequency))
+        return complex(self.points(mount, amplitude, [frequency])[0])
 
 
 def _check_amplitude(value: float, what: str) -> float:
@@ -385,9 +364,6 @@ class DecouplingCheck:
         The points run [Hz], their loss angle [deg] and |K*| [N/m], sorted by frequency.
     failed
         Frequencies [Hz] without a periodic steady state.
-    plain_iteration
-        Frequencies [Hz] that converged only without the steady-state extrapolation
-        (``mount-stiffness`` reports them failed).
     evaluations
         Rig points run.
     """
@@ -405,7 +381,6 @@ class DecouplingCheck:
     loss_angle: tuple[float, ...]
     stiffness: tuple[float, ...]
     failed: tuple[float, ...]
-    plain_iteration: tuple[float, ...]
     evaluations: int
 
     @property
@@ -432,7 +407,7 @@ def _decoupling_check(
     refine: bool,
 ) -> DecouplingCheck:
     start = rig.evaluations
-    failed_before, plain_before = len(rig.failures), len(rig.plain_iteration)
+    failed_before = len(rig.failures)
     k0 = static_rate(mount)
     grid = np.geomspace(frequency_range[0], frequency_range[1], points)
     extra = [f for f in (track_resonance(mount),) if frequency_range[0] < f < frequency_range[1]]
@@ -473,7 +448,6 @@ def _decoupling_check(
         loss_angle=tuple(loss.tolist()),
         stiffness=tuple(np.abs(values).tolist()),
         failed=failed,
-        plain_iteration=tuple(f for _, f in rig.plain_iteration[plain_before:]),
         evaluations=rig.evaluations - start,
     )
 
