@@ -946,8 +946,7 @@ def reproduce_command(
     for kind, data in study.time.items():
         written.append(str(write_netcdf(data, folder / f"time_{kind}.nc")))
     for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear", "ratios"):
-        if name in figures:
-            written.append(str(save_figure(figures[name], folder / f"{name}.png")))
+        written.append(str(save_figure(figures[name], folder / f"{name}.png")))
     for kind, found in study.modes.items():
         written.append(str(write_csv(folder / f"modes_{kind}.csv", list(modal.COLUMNS), [m.row() for m in found])))
     with atomic_path(folder / "findings.json") as temporary:

@@ -51,7 +51,7 @@ class Study:
     findings: list[paper_findings.Finding]
     engine_band_hz: tuple[float, float]
     figures: dict[str, Any]
-    reading: paper_findings.Reading | None = None
+    reading: paper_findings.Reading
 
 
 def run(
@@ -131,8 +131,7 @@ def figures(study: Study) -> dict[str, Any]:
     from enginemount.plots.time_response import plot_time_response
 
     result = road_figures(study.sweep)
-    if study.reading is not None:
-        result["ratios"] = plot_ratios(study.sweep, study.reading)
+    result["ratios"] = plot_ratios(study.sweep, study.reading)
     for kind, data in study.time.items():
         result[f"time_{kind}"] = plot_time_response(data)
     fig = Figure(figsize=(8, 7))
@@ -181,8 +180,6 @@ def _hz(value: float | None) -> str:
 def summary_lines(study: Study) -> list[str]:
     """The sweep read fully, as lines for the terminal (crossovers, per-mount forces, force balance)."""
     reading = study.reading
-    if reading is None:
-        return []
     lines = []
     for c in reading.crossovers:
         last = "" if c.last_violation is None else (
@@ -219,25 +216,24 @@ def findings_record(study: Study) -> dict[str, Any]:
         ],
     }  # fmt: skip
     reading = study.reading
-    if reading is not None:
-        balance = reading.force_balance
-        record["crossovers"] = [
-            {"tolerance": c.tolerance, "frequency_hz": c.frequency, "last_violation": _violation(c),
-             "by_quantity_hz": c.by_quantity}
-            for c in reading.crossovers
-        ]  # fmt: skip
-        record["mount_forces"] = {
-            "region_hz": [number(x) for x in reading.high_region],
-            "ratios": {m: {a: number(v) for a, v in axes.items()} for m, axes in reading.mount_forces.items()},
-        }
-        record["force_balance"] = {
-            "engine_mass_kg": balance.engine_mass,
-            "max_ratio_deviation": number(balance.max_ratio_deviation[0]),
-            "at_frequency_hz": number(balance.max_ratio_deviation[1]),
-            "max_residual": {k: number(float(np.nanmax(v))) if np.isfinite(v).any() else None
-                             for k, v in balance.residual.items()},
-        }  # fmt: skip
-        record["findings_2_and_3_read_together"] = reading.text
+    balance = reading.force_balance
+    record["crossovers"] = [
+        {"tolerance": c.tolerance, "frequency_hz": c.frequency, "last_violation": _violation(c),
+         "by_quantity_hz": c.by_quantity}
+        for c in reading.crossovers
+    ]  # fmt: skip
+    record["mount_forces"] = {
+        "region_hz": [number(x) for x in reading.high_region],
+        "ratios": {m: {a: number(v) for a, v in axes.items()} for m, axes in reading.mount_forces.items()},
+    }
+    record["force_balance"] = {
+        "engine_mass_kg": balance.engine_mass,
+        "max_ratio_deviation": number(balance.max_ratio_deviation[0]),
+        "at_frequency_hz": number(balance.max_ratio_deviation[1]),
+        "max_residual": {k: number(float(np.nanmax(v))) if np.isfinite(v).any() else None
+                         for k, v in balance.residual.items()},
+    }  # fmt: skip
+    record["findings_2_and_3_read_together"] = reading.text
     return record
 
 

@@ -106,9 +106,7 @@ def _crossover_cell(frequency: float | None) -> str:
 
 
 def _read_fully(study: Any, figures: dict[str, Any]) -> list[str]:
-    reading = getattr(study, "reading", None)
-    if reading is None:
-        return []
+    reading = study.reading
     out = [
         "<h2>Findings read fully</h2>",
         "<p>Point by point, r(f) = hydraulic / rubber first-harmonic amplitude at each swept frequency. The "
@@ -160,8 +158,7 @@ def _read_fully(study: Any, figures: dict[str, Any]) -> list[str]:
     )
     out.append("<h3>Findings 2 and 3 read together</h3>")
     out.append("<p class='together'>" + " ".join(_e(sentence) for sentence in reading.text) + "</p>")
-    if "ratios" in figures:
-        out.append(f"<img alt='ratios' src='data:image/png;base64,{_png(figures['ratios'])}'>")
+    out.append(f"<img alt='ratios' src='data:image/png;base64,{_png(figures['ratios'])}'>")
     return out
 
 
