@@ -38,8 +38,9 @@ from numba import njit, types
 from enginemount.solvers import rosenbrock as rb
 
 # Layout of ``info`` (float64, length N_INFO).
-INFO_PERIODS, INFO_CHANGE, INFO_ESTIMATE, INFO_RHO, INFO_CONVERGED, INFO_MULTIPLE, INFO_WINDOW = range(7)
-N_INFO = 7
+# INFO_JUMPS counts the extrapolation jumps kept (an undone jump is not counted).
+INFO_PERIODS, INFO_CHANGE, INFO_ESTIMATE, INFO_RHO, INFO_CONVERGED, INFO_MULTIPLE, INFO_WINDOW, INFO_JUMPS = range(8)
+N_INFO = 8
 #: Longest period (in forcing periods) of a subharmonic response that is recognised.
 MAX_MULTIPLE = 4
 NOT_CONVERGED = -10
@@ -53,6 +54,16 @@ STEADY_STATE_SIGNATURE = types.int64(
     rb.RhsType, rb.JacType, rb.RhsType, _A1, _A1, _F64, _F64, _I64, _I64, _A1, _F64, _F64, _F64,
     _I64, _I64, _I64, _A2, _A2, _A1, _A1, _A1, _I64, _I64,
 )  # fmt: skip
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _restart_history(z: np.ndarray, ends: np.ndarray, changes: np.ndarray) -> None:
+    """Forget the period history: every stored period end is ``z``, every change unknown."""
+    for row in range(ends.shape[0]):
+        for i in range(z.shape[0]):
+            ends[row, i] = z[i]
+        for m in range(changes.shape[0]):
+            changes[m, row] = math.inf
 
 
 @njit(STEADY_STATE_SIGNATURE, cache=True, nogil=True)
@@ -117,6 +128,7 @@ def steady_state(
     info[INFO_CONVERGED] = 0.0
     info[INFO_MULTIPLE] = 1.0
     info[INFO_WINDOW] = 1.0
+    info[INFO_JUMPS] = 0.0
     start = 0  # first period of the current run of comparable periods (reset by a jump)
     last_jump = -10
     allow_jump = extrapolate
@@ -179,13 +191,10 @@ def steady_state(
                 after = max(after, abs(z[i] - ends[MAX_MULTIPLE - 1, i]) / swing)
             if not after < change_before_jump:
                 allow_jump = 0
+                info[INFO_JUMPS] -= 1.0
                 for i in range(n):
                     z[i] = before_jump[i]
-                for row in range(MAX_MULTIPLE + 1):
-                    for i in range(n):
-                        ends[row, i] = z[i]
-                    for m in range(MAX_MULTIPLE + 1):
-                        changes[m, row] = math.inf
+                _restart_history(z, ends, changes)
                 start = k + 1
                 info[INFO_PERIODS] = k + 1
                 continue
@@ -285,11 +294,8 @@ def steady_state(
                     for i in range(n):
                         before_jump[i] = z[i]
                         z[i] += factor * (ends[MAX_MULTIPLE, i] - ends[MAX_MULTIPLE - 1, i])
-                    for row in range(MAX_MULTIPLE + 1):
-                        for i in range(n):
-                            ends[row, i] = z[i]
-                        for m in range(MAX_MULTIPLE + 1):
-                            changes[m, row] = math.inf
+                    _restart_history(z, ends, changes)
+                    info[INFO_JUMPS] += 1.0
                     start = k + 1
                     last_jump = k
     slot = (max_periods - 1) % MAX_MULTIPLE
@@ -426,15 +432,16 @@ def run_steady_state(
 ) -> PeriodicResponse:
     """Run :func:`steady_state` from ``t = 0`` and package its result.
 
-    With ``settings.extrapolate``, a run that fails or does not converge is repeated without
-    extrapolation from the same start (see :class:`SteadyStateSettings`).
+    A run that fails or does not converge after an extrapolation jump it kept is repeated
+    without extrapolation from the same start (see :class:`SteadyStateSettings`); a run that
+    made no jump was the plain iteration already.
     """
-    response = _run_once(
+    response, jumps = _run_once(
         rhs, jac, output, parameters, initial_state, period, n_outputs, scale, settings, initial_step, n_kinematic
     )
-    if settings.extrapolate and not (response.status == rb.SUCCESS and response.converged):
+    if jumps > 0 and not (response.status == rb.SUCCESS and response.converged):
         plain = replace(settings, extrapolate=False)
-        response = _run_once(
+        response, _ = _run_once(
             rhs, jac, output, parameters, initial_state, period, n_outputs, scale, plain, initial_step, n_kinematic
         )
     return response
@@ -452,7 +459,8 @@ def _run_once(
     settings: SteadyStateSettings,
     initial_step: float,
     n_kinematic: int,
-) -> PeriodicResponse:
+) -> tuple[PeriodicResponse, int]:
+    """One steady-state run, and the number of extrapolation jumps it kept."""
     n = initial_state.shape[0]
     m = settings.samples_per_period
     samples = np.empty((MAX_MULTIPLE * m, n_outputs))
@@ -472,7 +480,7 @@ def _run_once(
     window = int(info[INFO_WINDOW])
     rows = window * m
     t_last = max(periods - window, 0) * period
-    return PeriodicResponse(
+    response = PeriodicResponse(
         time=t_last + np.arange(rows) * (period / m),
         outputs=samples[:rows].copy(),
         states=states[:rows].copy(),
@@ -488,3 +496,4 @@ def _run_once(
         rejected=int(stats[rb.STAT_REJECTED]),
         rhs_calls=int(stats[rb.STAT_RHS]),
     )
+    return response, int(info[INFO_JUMPS])
