@@ -43,6 +43,21 @@ def _guard(function: Callable[..., Any]) -> Callable[..., Any]:
     return wrapper
 
 
+def _steady_state_settings(tolerance: float, rtol: float, max_periods: int | None = None, **extra: Any) -> Any:
+    """The steady-state settings that --tolerance, --rtol (and --max-periods) give, checked first."""
+    from enginemount.solvers.periodic import SteadyStateSettings
+
+    if not (0 < tolerance < 0.1):
+        raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
+    if not (1e-12 < rtol < 1e-2):
+        raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
+    if max_periods is not None:
+        if max_periods < 3:
+            raise InputError(f"--max-periods = {max_periods}: must be >= 3")
+        extra["max_periods"] = max_periods
+    return SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, **extra)
+
+
 def _quantity(text: str, unit: str, option: str) -> float:
     try:
         return to_si(text, unit, what=option)
@@ -238,7 +253,6 @@ def mount_stiffness_command(
     from enginemount.analyses.dynamic_stiffness import dynamic_stiffness, to_rows
     from enginemount.params import loading
     from enginemount.results.io import check_writable, save_figure, write_csv, write_netcdf
-    from enginemount.solvers.periodic import SteadyStateSettings
 
     if mount_file is not None and (vehicle is not None or mount is not None):
         raise InputError("give --mount-file, or --vehicle/--mount, not both")
@@ -251,12 +265,7 @@ def mount_stiffness_command(
         raise InputError(f"--freq-max = {freq_max!r}: must be >= --freq-min ({low:g} Hz)")
     if points < 1 or (points == 1 and high != low):
         raise InputError(f"--points = {points}: must be >= 2 (or 1 with --freq-min equal to --freq-max)")
-    if not (0 < tolerance < 0.1):
-        raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
-    if not (1e-12 < rtol < 1e-2):
-        raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
-    if max_periods < 3:
-        raise InputError(f"--max-periods = {max_periods}: must be >= 3")
+    settings = _steady_state_settings(tolerance, rtol, max_periods)
     if workers is not None and workers < 1:
         raise InputError(f"--workers = {workers}: must be >= 1")
     outputs = {"--csv": csv_path, "--plot": plot_path, "--netcdf": netcdf_path}
@@ -267,7 +276,6 @@ def mount_stiffness_command(
     parameters = loading.load_mount(mount_file) if mount_file is not None else loading.load_vehicle(vehicle)
     name, hydraulic = loading.mount_of(parameters, mount)
     frequencies = np.linspace(low, high, points) if spacing == "linear" else np.geomspace(low, high, points)
-    settings = SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, max_periods=max_periods)
     n_runs = len(values) * points * (5 if branches else 1)
 
     if quiet or not sys.stderr.isatty():
@@ -744,23 +752,8 @@ def _report_failures(result: Any) -> None:
 
 def _sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
     from enginemount.analyses.frequency_response import SAMPLES_PER_PERIOD, SweepSettings
-    from enginemount.solvers.periodic import SteadyStateSettings
 
-    if not (0 < tolerance < 0.1):
-        raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
-    if not (1e-12 < rtol < 1e-2):
-        raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
-    if max_periods < 3:
-        raise InputError(f"--max-periods = {max_periods}: must be >= 3")
-    return SweepSettings(
-        SteadyStateSettings(
-            rtol=rtol,
-            atol=rtol * 1e-2,
-            tolerance=tolerance,
-            samples_per_period=SAMPLES_PER_PERIOD,
-            max_periods=max_periods,
-        )
-    )
+    return SweepSettings(_steady_state_settings(tolerance, rtol, max_periods, samples_per_period=SAMPLES_PER_PERIOD))
 
 
 @main.group("sweep")

@@ -8,7 +8,7 @@ from typing import Any
 
 import click
 
-from enginemount.cli import _guard, _quantity, _workers_option, main
+from enginemount.cli import _guard, _quantity, _steady_state_settings, _workers_option, main
 from enginemount.errors import InputError
 
 
@@ -103,7 +103,6 @@ def fit_mount_command(
     from enginemount.analyses import mount_identification as identification
     from enginemount.params import loading
     from enginemount.results.io import check_writable, write_csv
-    from enginemount.solvers.periodic import SteadyStateSettings
 
     names = None if fit_names is None else [n.strip() for n in fit_names.split(",") if n.strip()]
     if names is not None:
@@ -117,10 +116,7 @@ def fit_mount_command(
         raise InputError(f"--bound-factor = {bound_factor!r}: must be > 1")
     if max_iterations < 1:
         raise InputError(f"--max-iterations = {max_iterations}: must be >= 1")
-    if not (0 < tolerance < 0.1):
-        raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
-    if not (1e-12 < rtol < 1e-2):
-        raise InputError(f"--rtol = {rtol!r}: must be in (1e-12, 1e-2)")
+    settings = _steady_state_settings(tolerance, rtol)
     if workers is not None and workers < 1:
         raise InputError(f"--workers = {workers}: must be >= 1")
     check_writable(out, "--out")
@@ -132,7 +128,6 @@ def fit_mount_command(
     _, hydraulic = loading.mount_of(parameters, None)
     for line in data.skipped:
         click.echo(f"warning: left out {line}", err=True)
-    settings = SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance)
     talk = not quiet and sys.stderr.isatty()
 
     def progress(runs: int, cost: float) -> None:
