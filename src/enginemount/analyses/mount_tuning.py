@@ -64,7 +64,7 @@ import scipy.optimize
 
 from enginemount import __version__
 from enginemount.analyses.dynamic_stiffness import dynamic_stiffness, rig_stiffness
-from enginemount.components.hydraulic_mount import lumped_from_geometry
+from enginemount.components.hydraulic_mount import lumped_from_geometry, static_rate
 from enginemount.errors import InputError, ParameterError
 from enginemount.params.fields import unit_of
 from enginemount.params.loading import ParameterSet, _strip_sources, load_mount, locate
@@ -135,13 +135,6 @@ def default_parameters(route: str, *, peak_loss_angle: bool, decouple: bool) -> 
         names += ["decoupler_gap", "stop_position_scale", "stop_resistance"]
         names.append("decoupler_hole_diameter" if route == "geometry" else "decoupler_resistance")
     return tuple(names)
-
-
-def static_rate(mount: HydraulicMountParameters) -> float:
-    """The mount's rate at zero frequency, k_0 = k_r + A_p^2 / (C1 + C2) [N/m]."""
-    return mount.rubber_stiffness + mount.pumping_area**2 / (
-        mount.upper_chamber_compliance + mount.lower_chamber_compliance
-    )
 
 
 def track_resonance(mount: HydraulicMountParameters) -> float:

@@ -162,6 +162,18 @@ def pack_bank(mounts: Sequence[HydraulicMountParameters]) -> np.ndarray:
     return np.ascontiguousarray(np.array([pack(m) for m in mounts]).T).ravel()
 
 
+def static_rate(parameters: HydraulicMountParameters) -> float:
+    """The mount's axial rate at zero frequency, k_0 = k_r + A_p^2 / (C1 + C2) [N/m].
+
+    At rest no fluid flows through track or decoupler (P1 = P2 = P) and the pumped volume
+    A_p X_e fills both chambers: P = A_p X_e / (C1 + C2), so F_T = k_0 X_e (eqs (1), (2), (7) at
+    zero frequency).
+    """
+    return parameters.rubber_stiffness + parameters.pumping_area**2 / (
+        parameters.upper_chamber_compliance + parameters.lower_chamber_compliance
+    )
+
+
 def state_scales(parameters: HydraulicMountParameters, displacement: float, velocity: float) -> np.ndarray:
     """Characteristic magnitudes of the five states for a motion of the given size.
 

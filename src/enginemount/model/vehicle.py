@@ -115,16 +115,11 @@ class MountGeometry:
         return self.local_kinematics[2].copy()
 
     def low_frequency_axial_rate(self) -> float:
-        """Axial rate at zero frequency [N/m].
-
-        A hydraulic mount at rest has no flow through track or decoupler (P1 = P2 = P), and
-        the pumped volume A_p X_e fills both chambers: P = A_p X_e / (C1 + C2), so
-        F_T = (k_r + A_p^2 / (C1 + C2)) X_e (eqs (1), (2), (7) at zero frequency).
-        """
+        """Axial rate at zero frequency [N/m]: the rubber rate, or a hydraulic mount's
+        :func:`~enginemount.components.hydraulic_mount.static_rate`."""
         if not self.hydraulic:
             return float(self.rates[2])
-        h = self.layout.hydraulic
-        return h.rubber_stiffness + h.pumping_area**2 / (h.upper_chamber_compliance + h.lower_chamber_compliance)
+        return hem.static_rate(self.layout.hydraulic)
 
 
 @dataclass(frozen=True)
