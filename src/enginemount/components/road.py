@@ -271,6 +271,19 @@ class RoadTable:
         return self.t0 + self.time_step * (self.displacement.shape[0] - 1)
 
 
+def wheelbase_delay_phases(corner_x: np.ndarray, vehicle_speed: float, frequency: float) -> np.ndarray:
+    """Phases phi_w [rad] of a sine road of ``frequency`` [Hz] under a vehicle driving at
+    ``vehicle_speed`` [m/s]: phi_w = -2 pi f tau_w with tau_w the delay (R1) of each wheel at
+    ``corner_x`` [m] (order fl, fr, rl, rr) behind the frontmost one.
+
+    The one place the wheelbase delay is written: the sine road's table, the exact sine of the
+    vehicle model and the road sweeps take their phases from here.
+    """
+    x = np.asarray(corner_x, dtype=np.float64)
+    delay = (x.max() - x) / float(vehicle_speed)
+    return -2 * math.pi * float(frequency) * delay
+
+
 def iso8608_displacement_psd(road_class: RoadClass, spatial_frequency: np.ndarray) -> np.ndarray:
     """One-sided displacement PSD G_d(n) of an ISO 8608 class, eq. (R5).
 
@@ -363,7 +376,7 @@ def wheel_profiles(
     if isinstance(road, SineRoad):
         omega = 2.0 * math.pi * road.frequency
         delayed = road.phase_mode == "wheelbase-delay"
-        phases = -omega * behind / road.vehicle_speed if delayed else np.array(road.phases)
+        phases = wheelbase_delay_phases(x, road.vehicle_speed, road.frequency) if delayed else np.array(road.phases)
         angle = omega * times[:, None] + phases[None, :]
         displacement = road.amplitude * np.sin(angle)
         velocity = road.amplitude * omega * np.cos(angle)
