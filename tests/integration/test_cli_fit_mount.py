@@ -66,7 +66,7 @@ def test_fit_mount_writes_a_mount_file_recording_the_fit(tmp_path: Path, measure
     source = fitted.sources["hydraulic.track_inertia"]
     assert "fitted by enginemount fit-mount" in source and str(measured) in source
     assert "relative standard error" in source and f"from {base}" in source
-    assert "parameters.md: rubber part, c_r" in fitted.sources["hydraulic.rubber_damping"]
+    assert "docs/parameters.md §5: rubber part, c_r" in fitted.sources["hydraulic.rubber_damping"]
     record = fitted.model.identification
     assert record is not None
     assert record.fitted == ["rubber_stiffness", "track_inertia", "upper_chamber_compliance"]

@@ -110,7 +110,7 @@ def test_blocked_decoupler_has_no_decoupler_flow(default_mount) -> None:
 
 
 def test_geometry_formulas_reproduce_parameters_md() -> None:
-    """parameters.md: track 0.25 m x 9 mm, rho 1070, mu 3.5e-3, K 2.3 -> I_i, R_i, R_i'."""
+    """docs/parameters.md §5: track 0.25 m x 9 mm, rho 1070, mu 3.5e-3, K 2.3 -> I_i, R_i, R_i'."""
     lumped = hem.lumped_from_geometry(
         fluid_density=1070.0, fluid_viscosity=3.5e-3, pumping_diameter=0.070,
         upper_chamber_compliance=3.7e-11, lower_chamber_compliance=2e-9, track_length=0.25,
@@ -118,7 +118,7 @@ def test_geometry_formulas_reproduce_parameters_md() -> None:
         decoupler_gap=5e-4, decoupler_disk_mass=0.004, decoupler_hole_count=60,
         decoupler_hole_diameter=0.003, decoupler_plate_thickness=0.002, decoupler_loss_coefficient=1.5,
     )  # fmt: skip
-    # parameters.md quotes two significant figures: tolerance 1.5% of the quoted value
+    # docs/parameters.md §5 quotes two significant figures: tolerance 1.5% of the quoted value
     assert lumped["pumping_area"] == pytest.approx(3.85e-3, rel=0.015)
     assert lumped["decoupler_area"] == pytest.approx(1.26e-3, rel=0.015)
     assert lumped["track_inertia"] == pytest.approx(4.2e6, rel=0.015)

@@ -12,7 +12,7 @@ from enginemount.analyses import mount_tuning as mt
 from enginemount.errors import InputError
 from enginemount.params.schema import HydraulicMountParameters
 
-# The lumped values of the geometry-based starting point (parameters.md), written out so that
+# The lumped values of the geometry-based starting point (docs/parameters.md §5), written out so that
 # the tests do not move when the built-in default mount is redesigned.
 VALUES = dict(
     rubber_stiffness=2.0e5, rubber_damping=150.0, upper_chamber_compliance=3.7e-11,

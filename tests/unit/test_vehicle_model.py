@@ -93,7 +93,7 @@ def test_index_map(paper) -> None:
 
 
 def test_rubber_and_hydraulic_share_the_rubber_part(paper) -> None:
-    """The rubber mount is the hydraulic mount's rubber without fluid (model-notes section 1)."""
+    """The rubber mount is the hydraulic mount's rubber without fluid (docs/model.md §7)."""
     for m in vm.build_model(paper, "hydraulic").mounts:
         assert m.layout.hydraulic.rubber_stiffness == pytest.approx(m.rates[2])
         assert m.layout.hydraulic.rubber_damping == pytest.approx(m.damping[2])

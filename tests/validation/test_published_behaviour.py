@@ -1,6 +1,6 @@
-"""The hydraulic mount against the behaviour model-notes section 3 expects.
+"""The hydraulic mount against the behaviour docs/model.md §6.4 expects.
 
-These are checks, not fits: the notes describe the behaviour qualitatively (a loss-angle peak
+These are checks, not fits: that section describes the behaviour qualitatively (a loss-angle peak
 of "tens of degrees" near the track resonance "roughly 5-15 Hz" at about 1 mm, a soft and
 lightly damped mount below about 0.1 mm) and quote the bistable point at 0.1 mm and 10 Hz to
 two significant figures (|K*| about 2.5e5 N/m and 8 degrees from rest, about 8.0e5 N/m and

@@ -1,7 +1,7 @@
 """Fit the mount rates so that the engine-dominant undamped modes hit target frequencies.
 
 The paper's engine data are not available, so the default vehicle's mount rates are fitted to
-its Table 1 (model-notes section 6, parameters.md). The unknowns are the logarithms
+its Table 1 (docs/model.md §12, docs/parameters.md §4). The unknowns are the logarithms
 x = ln(k / k_base) of every mount's rate along u, v and w (for a hydraulic mount the rate along
 w is its rubber part k_r; its fluid adds A_p^2/(C1 + C2) at low frequency, which is kept). The
 least-squares problem is

@@ -1,4 +1,4 @@
-"""The paper's three findings, decided from computed sweeps (model-notes section 6).
+"""The paper's three findings, decided from computed sweeps (docs/model.md §14).
 
 The paper states them in words; here each is a number and a threshold, applied to a road
 sweep that has both mount types:

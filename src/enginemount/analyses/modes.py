@@ -1,4 +1,4 @@
-"""Natural frequencies and modes of the full vehicle (model-notes section 6).
+"""Natural frequencies and modes of the full vehicle (docs/model.md §12).
 
 Two kinds, as PMS (powertrain mounting system) tools report them:
 

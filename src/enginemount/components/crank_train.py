@@ -1,4 +1,4 @@
-r"""Engine excitation: shaking forces and moments of a slider-crank engine (model-notes section 4).
+r"""Engine excitation: shaking forces and moments of a slider-crank engine (docs/model.md §9).
 
 The crank turns at a constant speed :math:`\omega` and the engine block is held still; the
 module returns the force and moment that the moving parts (pistons, rods, crank throws,

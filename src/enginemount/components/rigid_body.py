@@ -1,4 +1,4 @@
-r"""The engine (powertrain) as a rigid body with 6 DOF: paper eqs (9)-(10), model-notes section 5.
+r"""The engine (powertrain) as a rigid body with 6 DOF: paper eqs (9)-(10), docs/model.md §4.
 
 DOFs (in this order): translations x, y, z of the centre of mass [m] and small rotations
 theta_x, theta_y, theta_z about the vehicle axes [rad]. Linear small-rotation equations:
@@ -7,7 +7,7 @@ theta_x, theta_y, theta_z about the vehicle axes [rad]. Linear small-rotation eq
     I theta'' = sum T   (I: full inertia tensor about the centre of mass)  (10)
 
 The paper's eq. (10) writes products of angular accelerations; the correct Euler terms are
-products of angular velocities, (I_y - I_z) w_y w_z etc. (model-notes section 5), and they are
+products of angular velocities, (I_y - I_z) w_y w_z etc. (docs/model.md §16, item 2), and they are
 of second order in small motion, so they are dropped. Products of inertia are kept.
 """
 

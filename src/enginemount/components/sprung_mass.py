@@ -2,7 +2,7 @@ r"""The sprung mass (body): bounce, roll and pitch about its centre of mass, pap
 
 DOFs (in this order): bounce z_b [m], roll theta_bx and pitch theta_by [rad], small motions.
 The body's in-plane motions (x, y, yaw) are not modelled: force components in those
-directions go to ground through the rigid body (model-notes section 1).
+directions go to ground through the rigid body (docs/model.md §3).
 
     M_s z_b'' = sum F_z;   I_sx theta_bx'' = sum T_x;   I_sy theta_by'' = sum T_y      (11)
 """

@@ -1,7 +1,7 @@
 """Validated parameters of the crank train (engine excitation), SI units inside.
 
 The physics and the meaning of every symbol are in :mod:`enginemount.components.crank_train`
-and ``model-notes.md`` section 4. Vectors are in vehicle axes (ISO 8855: x forward, y left,
+and ``docs/model.md`` §9. Vectors are in vehicle axes (ISO 8855: x forward, y left,
 z up); angles are in radians (a string such as ``"30 deg"`` is converted).
 """
 

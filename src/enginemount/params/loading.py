@@ -3,7 +3,7 @@
 A value in a parameter file is either plain (``rubber_stiffness = "200 kN/m"``) or a table that
 also records where it came from::
 
-    rubber_stiffness = { value = "200 kN/m", source = "parameters.md, HEM table" }
+    rubber_stiffness = { value = "200 kN/m", source = "docs/parameters.md §5" }
 
 Three conveniences apply to ``hydraulic`` tables:
 

@@ -2,7 +2,7 @@
 
 Each field declares its unit and description here; each value's *source* is recorded in the
 parameter file it came from (see :mod:`enginemount.params.loading`). Symbols and equation
-numbers refer to the source paper as restated in ``model-notes.md`` section 3.
+numbers refer to the source paper as stated in ``docs/model.md`` §6.1.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-#: Paper axes beside ours (model-notes section 2): the paper's x is vertical, its z the crank.
+#: Paper axes beside ours (docs/model.md §2): the paper's x is vertical, its z the crank.
 PAPER_AXIS = {"x": "paper y", "y": "paper z", "z": "paper x"}
 
 

@@ -1,7 +1,7 @@
 """A compiled, adaptive, L-stable Rosenbrock integrator (RODAS4) with state scaling.
 
 The hydraulic mount's flow-stop term makes the equations stiff (time constants I_d/R_add of
-microseconds, model-notes section 3), so explicit methods crawl. RODAS4 (Hairer & Wanner,
+microseconds, docs/model.md §6.3), so explicit methods crawl. RODAS4 (Hairer & Wanner,
 *Solving Ordinary Differential Equations II*, 2nd ed., Springer 1996, section IV.7; the
 coefficients of their code ``rodas.f``, in the formulation of Sandu et al., *Atmos. Environ.*
 31 (1997) 3459) is a six-stage, order-4, stiffly accurate method with an order-3 embedded
