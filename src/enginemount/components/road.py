@@ -121,6 +121,7 @@ import numpy as np
 from numba import njit
 from pydantic import Field, model_validator
 
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 from enginemount.errors import InputError
 from enginemount.params.fields import StrictModel, quantity
 

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 from enginemount.components import hydraulic_mount as hem
 from enginemount.solvers.rosenbrock import JAC_SIGNATURE, OUTPUT_SIGNATURE, RHS_SIGNATURE
 

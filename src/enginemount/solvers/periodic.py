@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numba import njit, types
 
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 from enginemount.solvers import rosenbrock as rb
 
 # Layout of ``info`` (float64, length N_INFO).

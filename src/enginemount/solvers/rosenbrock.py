@@ -31,6 +31,8 @@ import math
 import numpy as np
 from numba import njit, types
 
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
+
 RHS_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[::1])
 JAC_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1], types.float64[:, ::1])
 OUTPUT_SIGNATURE = RHS_SIGNATURE
