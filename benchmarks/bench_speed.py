@@ -77,7 +77,7 @@ def rhs_timings(model: vm.VehicleModel) -> dict[str, float]:
     no_road = p.copy()
     no_road[vm.H_ROAD_MODE] = vm.ROAD_NONE
     linear_only = no_road.copy()
-    linear_only[vm.H_N_HEM] = 0
+    linear_only[vm.H_N_AXIAL] = 0
     whole = _best_ns(p, y, out)
     without_road = _best_ns(no_road, y, out)
     linear = _best_ns(linear_only, y, out)

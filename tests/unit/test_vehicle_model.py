@@ -83,7 +83,7 @@ def test_index_map(paper) -> None:
     assert hydraulic.index.n_states == 26 + 15
     assert rubber.index.n_states == 26
     names = hydraulic.index.names()
-    assert names[hydraulic.index.fluid["rear"].start] == "rear_upper_chamber_pressure"
+    assert names[hydraulic.index.mount_states["rear"].start] == "rear_upper_chamber_pressure"
     assert len(names) == len(hydraulic.index.units()) == hydraulic.index.n_states
     assert vm.dof_index("body_ry") == 8
     with pytest.raises(InputError, match="unknown DOF 'body_yaw'; the DOFs are: engine_x"):
@@ -174,7 +174,7 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
         mounts[blocked_mount] = layout.model_copy(update={"hydraulic": blocked})
     vehicle = paper.model_copy(update={"mounts": mounts})
     model = vm.build_model(vehicle)
-    assert [m.hydraulic for m in model.mounts] == [m.type == "hydraulic" for m in mounts.values()]
+    assert [m.type_name == "hydraulic" for m in model.mounts] == [m.type == "hydraulic" for m in mounts.values()]
     x, y_corner = model.corner_positions[:, 0], model.corner_positions[:, 1]
     profiles = road.wheel_profiles(road.SineRoad(amplitude=5e-3, frequency=3.0), x, y_corner, 1.0, 1e-3)
     omega = 300.0
@@ -191,9 +191,9 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
         axial_force = {}
         expected = np.zeros(n)
         expected[:13] = v
-        for m in model.hydraulic_mounts:
+        for m in model.state_mounts:
             a = m.axial
-            states = model.index.fluid[m.name]
+            states = model.index.mount_states[m.name]
             packed = hem.pack(m.layout.hydraulic)
             local = np.zeros(hem.N_STATES)
             mount_y = y[states].copy()
@@ -222,7 +222,7 @@ def test_rhs_is_the_assembled_equations(paper, blocked_mount: str | None) -> Non
 def test_too_many_hydraulic_mounts_is_a_clear_error() -> None:
     data = _paper_table()
     template = data["mounts"]["left"]
-    for k in range(vm.MAX_HYDRAULIC_MOUNTS):
+    for k in range(vm.MAX_STATE_MOUNTS):
         extra = copy.deepcopy(template)
         extra["position"] = [f"{0.01 * (k + 1)} m", "0.1 m", "0.05 m"]
         data["mounts"][f"extra{k}"] = extra

@@ -75,7 +75,7 @@ def calibrate(
     """Fit the mount rates of ``vehicle`` to the target engine-mode frequencies [rad/s].
 
     A hydraulic mount's low-frequency axial rate is k_r + A_p^2 / (C1 + C2)
-    (:meth:`~enginemount.model.vehicle.MountModel.low_frequency_axial_rate`). For the mounts named
+    (:meth:`~enginemount.model.vehicle.MountGeometry.low_frequency_axial_rate`). For the mounts named
     in ``sized_to_rate`` (:attr:`~enginemount.params.loading.ParameterSet.sized_to_rate`) the
     fluid part is sized to the rate (docs/hydraulic-mount.md), so that whole rate scales with the
     fitted rubber rate; for the others the fluid's share stays fixed while k_r is fitted.
@@ -98,17 +98,18 @@ def calibrate(
         ab = m.local_kinematics
         for axis in range(3):
             outer = np.outer(ab[axis], ab[axis])
-            rate = float(m.rates[axis])
-            effective = rate
-            if m.hydraulic and axis == 2:
-                # the model's linear stiffness leaves out a hydraulic mount's axis w
-                rate = effective = m.layout.hydraulic.rubber_stiffness
+            rate = effective = float(m.rates[axis])
+            in_matrix = rate
+            if axis == 2:
+                # along w the type says which rate is fitted, how much of it sits in the linear
+                # stiffness, and what the mount adds at low frequency (a hydraulic mount's fluid)
+                rate = effective = m.type.fitted_axial_rate(m.layout, m.parameters)
+                in_matrix = m.linear_rates()[0][2]
                 if m.name in sized_to_rate:
                     effective = m.low_frequency_axial_rate()
                 else:
                     fluid += (m.low_frequency_axial_rate() - rate) * outer
-            else:
-                fixed -= rate * outer
+            fixed -= in_matrix * outer
             terms.append((m.name, axis, rate, effective, outer))
     fixed += fluid
     effective_rates = np.array([t[3] for t in terms])

@@ -2,16 +2,19 @@
 
 Two kinds, as PMS (powertrain mounting system) tools report them:
 
-- ``undamped``: the 13-DOF mechanical system M q'' + K q = 0 with every hydraulic mount at its
-  low-frequency axial rate k_r + A_p^2/(C1 + C2)
+- ``undamped``: the 13-DOF mechanical system M q'' + K q = 0 with every mount at its
+  low-frequency axial rate, k_r + A_p^2/(C1 + C2) for a hydraulic mount
   (:meth:`enginemount.model.vehicle.MountGeometry.low_frequency_axial_rate`);
-- ``complex``: the eigenvalues of the full linearised state (mechanical and fluid states) at
+- ``complex``: the eigenvalues of the full linearised state (mechanical and mount states) at
   the static state, with undamped frequency |lambda| and damping ratio -Re(lambda)/|lambda|.
 
 Every mode is named by its dominant DOF (largest share of kinetic energy) and carries its
-kinetic-energy distribution in % per DOF. A complex mode whose energy is mostly in a hydraulic
-mount's fluid (fluid energy (C1 |P1|^2 + C2 |P2|^2 + I_i |Q_i|^2 + I_d |Q_d|^2)/2 larger than
-the mechanical kinetic plus strain energy) is named ``fluid_<mount>``.
+kinetic-energy distribution in % per DOF. A complex mode whose energy is mostly in a mount's
+internal states (:meth:`~enginemount.components.mount_types.MountType.internal_energy` larger
+than the mechanical kinetic plus strain energy; for a hydraulic mount the fluid energy
+(C1 |P1|^2 + C2 |P2|^2 + I_i |Q_i|^2 + I_d |Q_d|^2)/2) is named ``<label>_<mount>``, the
+type's :attr:`~enginemount.components.mount_types.MountType.internal_label`: ``fluid_<mount>``
+for a hydraulic mount.
 """
 
 from __future__ import annotations
@@ -20,7 +23,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from enginemount.components import hydraulic_mount as hem
 from enginemount.model.vehicle import DOF_NAMES, N_DOF, VehicleModel, linearised_state_matrix
 from enginemount.solvers.modal import complex_modes, frequency_and_damping, kinetic_energy_fractions, undamped_modes
 
@@ -64,7 +66,7 @@ class Mode:
 
 
 def undamped(model: VehicleModel) -> list[Mode]:
-    """Undamped modes of the mechanical model, hydraulic mounts at their static axial rate."""
+    """Undamped modes of the mechanical model, every mount at its static axial rate."""
     omega, shapes = undamped_modes(model.mass, model.stiffness_with_axial_rates())
     modes = []
     for k in range(N_DOF):
@@ -78,8 +80,8 @@ def complex_(model: VehicleModel) -> list[Mode]:
     a = linearised_state_matrix(model)
     eigenvalues, vectors = complex_modes(a)
     k_total = model.stiffness.copy()
-    for m in model.hydraulic_mounts:
-        k_total += m.layout.hydraulic.rubber_stiffness * np.outer(m.axial, m.axial)
+    for m in model.state_mounts:
+        k_total += m.type.mechanical_rate(m.parameters) * np.outer(m.axial, m.axial)
     modes = []
     for k, lam in enumerate(eigenvalues):
         vector = vectors[:, k]
@@ -90,19 +92,13 @@ def complex_(model: VehicleModel) -> list[Mode]:
             np.conj(displacement) @ k_total @ displacement
         )
         dominant = DOF_NAMES[int(np.argmax(energy))]
-        best_fluid = 0.0
-        for m in model.hydraulic_mounts:
-            h = m.layout.hydraulic
-            f = vector[model.index.fluid[m.name]]
-            fluid = 0.5 * (
-                h.upper_chamber_compliance * abs(f[hem.P1]) ** 2
-                + h.lower_chamber_compliance * abs(f[hem.P2]) ** 2
-                + h.track_inertia * abs(f[hem.QI]) ** 2
-                + h.decoupler_inertia * abs(f[hem.QD]) ** 2
-            )
-            if fluid > mechanical and fluid > best_fluid:
-                best_fluid = fluid
-                dominant = f"fluid_{m.name}"
+        best_internal = 0.0
+        for m in model.state_mounts:
+            compression = -complex(m.axial @ displacement)
+            internal = m.type.internal_energy(m.parameters, vector[model.index.mount_states[m.name]], compression)
+            if internal > mechanical and internal > best_internal:
+                best_internal = internal
+                dominant = f"{m.type.internal_label}_{m.name}"
         frequency, zeta = frequency_and_damping(complex(lam))
         modes.append(Mode("complex", k + 1, frequency, zeta, dominant, energy))
     return modes

@@ -48,7 +48,8 @@ def simulate(
     duration
         Simulated time [s].
     mounts
-        ``"hydraulic"``, ``"rubber"`` or ``None`` (each mount's own type).
+        A registered mount type for every mount (``"hydraulic"``, ``"rubber"``, ...) or
+        ``None`` (each mount's own type).
     engine_speed
         Crank speed [rad/s]; ``None`` switches the engine excitation off.
     road_input
@@ -159,14 +160,14 @@ def _dataset(
             global_[:, :, 2].sum(axis=1),
             {"long_name": "total vertical force of the mounts on the body", "units": "N"},
         ),
-        "mount_type": (("mount",), np.array(model.mount_types), {"long_name": "hydraulic or rubber along w"}),
+        "mount_type": (("mount",), np.array(model.mount_types), {"long_name": "mount type along w"}),
     }
-    for m in model.hydraulic_mounts:
-        fluid = states[:, index.fluid[m.name]]
-        for k, (name, unit) in enumerate(zip(vm.hem.STATE_NAMES, vm.hem.STATE_UNITS, strict=True)):
+    for m in model.state_mounts:
+        internal = states[:, index.mount_states[m.name]]
+        for k, (name, unit) in enumerate(zip(m.state_names(), m.type.state_units(m.parameters), strict=True)):
             data[f"{m.name}_{name}"] = (
                 ("time",),
-                fluid[:, k],
+                internal[:, k],
                 {"long_name": f"mount {m.name}: {name.replace('_', ' ')}", "units": unit},
             )
     if table is not None:

@@ -1,4 +1,4 @@
-r"""Hydraulic engine mount (HEM): paper eqs (1)-(8), as restated in model-notes section 3.
+r"""Hydraulic engine mount (HEM): paper eqs (1)-(8), as stated in docs/model.md §6.1.
 
 The mount is driven by its relative displacement :math:`X_e` along its main axis
 (compression positive) and velocity :math:`\dot X_e`. It carries five fluid states and
@@ -34,7 +34,7 @@ P0         ``area_switch_pressure``            Pa            (8)
 States (in this order): P1 upper-chamber pressure [Pa], P2 lower-chamber pressure [Pa],
 Q_i inertia-track flow [m^3/s], Q_d decoupler flow [m^3/s], X_d decoupler position [m].
 Pressures are gauge pressures about the static state; the static preload is ignored, so the
-static equilibrium of the fluid is all five states zero (model-notes section 3).
+static equilibrium of the fluid is all five states zero (docs/model.md §6.2).
 
 Equations::
 
@@ -68,7 +68,7 @@ and A_d,fnc = 0, so F_T = k_r X_e + c_r dX_e/dt + A_p P1 (the classic inertia-tr
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -80,6 +80,8 @@ if TYPE_CHECKING:
 
     from enginemount.params.schema import HydraulicMountParameters
 
+#: Compiled dispatch code of this type (see :mod:`enginemount.components.mount_types`).
+CODE = 1
 #: Number of fluid states per mount.
 N_STATES = 5
 #: Most mounts :func:`bank` evaluates at once (the size of its scratch arrays on the stack).
@@ -410,6 +412,76 @@ def force_gradient(y: np.ndarray, s: int, p: np.ndarray, o: int, grad: np.ndarra
     grad[P2] = -common + a_p
     grad[QD] = p[o + A_D * stride] * (p[o + R_D * stride] + 2.0 * p[o + R_DT * stride] * abs(q_d))
     grad[XD] = -dp * d_dx
+
+
+@njit(cache=True)
+def input_gradient(p: np.ndarray, o: int, stride: int, d_dx: np.ndarray, d_dv: np.ndarray) -> tuple[float, float]:
+    """The fluid's input coupling into ``d_dx``, ``d_dv`` (d(dstate/dt)/dX_e, /d(dX_e/dt)).
+
+    Only dP1/dt depends on the motion, through A_p dX_e/dt / C1 (eq. (1)); returns
+    (dF_T/dX_e, dF_T/d(dX_e/dt)) = (k_r, c_r) of eq. (7).
+    """
+    for i in range(N_STATES):
+        d_dx[i] = 0.0
+        d_dv[i] = 0.0
+    d_dv[P1] = velocity_gain(p, o, stride)
+    return p[o + K_R * stride], p[o + C_R * stride]
+
+
+class HydraulicMount:
+    """The mount type ``hydraulic`` (see :class:`~enginemount.components.mount_types.MountType`).
+
+    Along w the whole of eq. (7), rubber part included, goes through the compiled functions,
+    so nothing of it sits in the vehicle's linear matrices.
+    """
+
+    name = "hydraulic"
+    code = CODE
+    table = "hydraulic"
+    internal_label = "fluid"
+
+    def parameters(self, layout: Any, mount: str) -> HydraulicMountParameters:
+        return layout.hydraulic  # type: ignore[no-any-return]
+
+    def state_names(self, parameters: HydraulicMountParameters) -> tuple[str, ...]:
+        return STATE_NAMES
+
+    def state_units(self, parameters: HydraulicMountParameters) -> tuple[str, ...]:
+        return STATE_UNITS
+
+    def linear_axial(self, layout: Any, parameters: HydraulicMountParameters) -> tuple[float, float]:
+        return 0.0, 0.0
+
+    def fitted_axial_rate(self, layout: Any, parameters: HydraulicMountParameters) -> float:
+        return float(parameters.rubber_stiffness)
+
+    def static_rate(self, layout: Any, parameters: HydraulicMountParameters) -> float:
+        return static_rate(parameters)
+
+    def mechanical_rate(self, parameters: HydraulicMountParameters) -> float:
+        return float(parameters.rubber_stiffness)
+
+    def pack_bank(self, mounts: Sequence[HydraulicMountParameters]) -> tuple[np.ndarray, list[int], int]:
+        return pack_bank(mounts), list(range(len(mounts))), len(mounts)
+
+    def state_scales(self, parameters: HydraulicMountParameters, displacement: float, speed: float) -> np.ndarray:
+        return state_scales(parameters, displacement, speed)
+
+    def internal_energy(self, parameters: HydraulicMountParameters, states: np.ndarray, compression: complex) -> float:
+        """Peak energy in the fluid, (C1 |P1|^2 + C2 |P2|^2 + I_i |Q_i|^2 + I_d |Q_d|^2) / 2."""
+        h = parameters
+        return float(
+            0.5
+            * (
+                h.upper_chamber_compliance * abs(states[P1]) ** 2
+                + h.lower_chamber_compliance * abs(states[P2]) ** 2
+                + h.track_inertia * abs(states[QI]) ** 2
+                + h.decoupler_inertia * abs(states[QD]) ** 2
+            )
+        )
+
+
+TYPE = HydraulicMount()
 
 
 def lumped_from_geometry(

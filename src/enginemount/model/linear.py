@@ -4,7 +4,7 @@ Every linear analysis (linear sweeps, complex modes, ``enginemount linearise``) 
 matrices from here, so the linearisation is written once (docs/model.md, section
 "Linearisation").
 
-- States ``x``: the model's full state (:meth:`~enginemount.model.vehicle.StateIndex.names`):
+- States ``x``: the model's full state (:meth:`~enginemount.model.assembly.StateIndex.names`):
   the 13 displacements, the 13 velocities, then every mount's internal states (a hydraulic
   mount's fluid states), all zero at the static equilibrium.
 - Inputs ``u`` (:data:`INPUT_NAMES`): the road displacement under each wheel, ``road_<wheel>``
@@ -12,7 +12,7 @@ matrices from here, so the linearisation is written once (docs/model.md, section
   tyre pushes its wheel with k_t z_r + c_t z_r'); then the force and moment on the engine
   about its centre of mass in vehicle axes, ``engine_force_x/y/z`` [N] and
   ``engine_moment_x/y/z`` [N m] (where the crank train's shaking forces enter).
-- Outputs ``y``: the model's outputs (:func:`~enginemount.model.vehicle.output_names`): the 13
+- Outputs ``y``: the model's outputs (:func:`~enginemount.model.outputs.output_names`): the 13
   DOFs, each mount's force on the body in vehicle axes, their total along z, each nonlinear
   mount's axial force. None depends on an input directly, so D = 0.
 
@@ -26,20 +26,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from enginemount.errors import InputError
-from enginemount.model import vehicle as vm
+from enginemount.model import assembly, kernels, outputs
+from enginemount.model.dofs import CORNER_NAMES, ENGINE, WHEELS
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
 #: Names of the inputs, in order (see the module docstring).
 INPUT_NAMES: tuple[str, ...] = (
-    *(f"road_{c}" for c in vm.CORNER_NAMES),
-    *(f"road_velocity_{c}" for c in vm.CORNER_NAMES),
+    *(f"road_{c}" for c in CORNER_NAMES),
+    *(f"road_velocity_{c}" for c in CORNER_NAMES),
     "engine_force_x", "engine_force_y", "engine_force_z",
     "engine_moment_x", "engine_moment_y", "engine_moment_z",
 )  # fmt: skip
@@ -122,25 +124,33 @@ class LinearModel:
         return out
 
 
-def input_matrix(model: vm.VehicleModel) -> np.ndarray:
+def state_matrix(model: assembly.VehicleModel) -> np.ndarray:
+    """A = d(rhs)/dy at the static state (all states zero), no inputs: the compiled Jacobian."""
+    p = kernels.pack(model, kernels.Inputs(engine_speed=None, road=None))
+    a = np.zeros((model.index.n_states, model.index.n_states))
+    kernels.jac(0.0, np.zeros(model.index.n_states), p, a)
+    return a
+
+
+def input_matrix(model: assembly.VehicleModel) -> np.ndarray:
     """B: the state derivatives per unit of each input of :data:`INPUT_NAMES`, shape (n, 14)."""
     n = model.index.n_states
     minv = np.linalg.inv(model.mass)
     b = np.zeros((n, len(INPUT_NAMES)))
     accelerations = model.index.velocity
-    for j, wheel in enumerate(vm.WHEELS):
+    for j, wheel in enumerate(WHEELS):
         b[accelerations, ROAD.start + j] = minv[:, wheel] * model.tire_stiffness[j]
         b[accelerations, ROAD_VELOCITY.start + j] = minv[:, wheel] * model.tire_damping[j]
-    b[accelerations, ENGINE_LOAD] = minv[:, vm.ENGINE]
+    b[accelerations, ENGINE_LOAD] = minv[:, ENGINE]
     return b
 
 
-def output_matrix(model: vm.VehicleModel) -> np.ndarray:
+def output_matrix(model: assembly.VehicleModel) -> np.ndarray:
     """C = d(output)/d(state) at the static state by central differences (module docstring)."""
-    p = vm.pack(model, vm.Inputs(engine_speed=None, road=None))
+    p = kernels.pack(model, kernels.Inputs(engine_speed=None, road=None))
     n = model.index.n_states
-    count = len(vm.output_names(model))
-    scale = vm.state_scales(model)
+    count = len(outputs.output_names(model))
+    scale = assembly.state_scales(model)
     c = np.zeros((count, n))
     step_state = np.zeros(n)
     plus = np.zeros(count)
@@ -149,16 +159,16 @@ def output_matrix(model: vm.VehicleModel) -> np.ndarray:
         step = 1e-6 * scale[j]
         step_state[:] = 0.0
         step_state[j] = step
-        vm.output(0.0, step_state, p, plus)
+        kernels.output(0.0, step_state, p, plus)
         step_state[j] = -step
-        vm.output(0.0, step_state, p, minus)
+        kernels.output(0.0, step_state, p, minus)
         c[:, j] = (plus - minus) / (2 * step)
     return c
 
 
-def linearise(model: vm.VehicleModel) -> LinearModel:
+def linearise(model: assembly.VehicleModel) -> LinearModel:
     """The model linearised about its static equilibrium (all states zero), as A, B, C, D."""
-    a = vm.linearised_state_matrix(model)
+    a = state_matrix(model)
     b = input_matrix(model)
     c = output_matrix(model)
     d = np.zeros((c.shape[0], b.shape[1]))
@@ -169,10 +179,10 @@ def linearise(model: vm.VehicleModel) -> LinearModel:
         d=d,
         states=tuple(model.index.names()),
         inputs=INPUT_NAMES,
-        outputs=tuple(vm.output_names(model)),
+        outputs=tuple(outputs.output_names(model)),
         state_units=tuple(model.index.units()),
         input_units=INPUT_UNITS,
-        output_units=tuple(vm.output_units(model)),
+        output_units=tuple(outputs.output_units(model)),
     )
 
 
@@ -189,3 +199,45 @@ def road_forcing(amplitude: float, frequency: float, phases: Sequence[float]) ->
         u[ROAD.start + j] = z
         u[ROAD_VELOCITY.start + j] = 1j * omega * z
     return u
+
+
+#: The files :func:`write_linear_model` writes, by suffix.
+LINEAR_MODEL_SUFFIXES: tuple[str, ...] = (".npz", ".mat")
+
+
+def check_linear_model_path(path: str | Path, what: str = "path") -> Path:
+    """``path`` if :func:`write_linear_model` can write it (suffix .npz or .mat, folder writable)."""
+    from enginemount.results.io import check_writable
+
+    if Path(path).suffix.lower() not in LINEAR_MODEL_SUFFIXES:
+        raise InputError(
+            f"{what} = {str(path)!r}: must end in {' or '.join(LINEAR_MODEL_SUFFIXES)} (NumPy or MATLAB file)"
+        )
+    return check_writable(path, what)
+
+
+def write_linear_model(linear: LinearModel, path: str | Path, what: str = "path") -> Path:
+    """Write the matrices ``A, B, C, D`` and the names ``states, inputs, outputs`` with their units
+    (``state_units, input_units, output_units``) to a NumPy ``.npz`` or a MATLAB ``.mat`` file.
+
+    In a ``.npz`` file the names are arrays of strings; in a ``.mat`` file they are column cell
+    arrays of char arrays (MATLAB: ``states{k}``). The file is written atomically: on an error
+    no file, and no part of one, is left. ``what`` names ``path`` in the error messages.
+    """
+    from enginemount.results.io import atomic_path
+
+    target = check_linear_model_path(path, what)
+    names = {
+        "states": linear.states, "inputs": linear.inputs, "outputs": linear.outputs,
+        "state_units": linear.state_units, "input_units": linear.input_units, "output_units": linear.output_units,
+    }  # fmt: skip
+    matrices = {"A": linear.a, "B": linear.b, "C": linear.c, "D": linear.d}
+    with atomic_path(target) as temporary, temporary.open("wb") as handle:
+        if target.suffix.lower() == ".npz":
+            np.savez(handle, **matrices, **{k: np.array(v, dtype=str) for k, v in names.items()})
+        else:
+            from scipy.io import savemat
+
+            cells = {k: np.array(list(v), dtype=object).reshape(-1, 1) for k, v in names.items()}
+            savemat(handle, {**matrices, **cells}, oned_as="column")
+    return target
