@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, WithJsonSchema, model_validator
 
+from enginemount.components import mount_types
 from enginemount.params.crank_train import CrankTrainParameters
 from enginemount.params.fields import StrictModel, quantity, vector
 
@@ -121,6 +122,18 @@ def _vector_any(unit: str) -> Any:
     return vector(unit, None)
 
 
+def _registered_type(name: str) -> str:
+    if name not in mount_types.names():
+        raise ValueError(f"{name!r} is not a mount type; the types are: {', '.join(mount_types.names())}")
+    return name
+
+
+#: A registered mount type name (:func:`enginemount.components.mount_types.names`).
+MountTypeName = Annotated[
+    str, AfterValidator(_registered_type), WithJsonSchema({"type": "string", "enum": list(mount_types.names())})
+]
+
+
 class EngineMountLayout(StrictModel):
     """One engine mount of a vehicle: where it sits, how it is oriented, its rates.
 
@@ -135,8 +148,9 @@ class EngineMountLayout(StrictModel):
     )
     rates: _vector("N/m", 3) = Field(description="rubber rates along u, v, w")
     damping: _vector("N*s/m", 3) = Field(description="rubber damping along u, v, w")
-    type: Literal["hydraulic", "rubber"] = Field(
-        description="'hydraulic': the hydraulic mount along w; 'rubber': rubber along w"
+    type: MountTypeName = Field(
+        description="the mount type along w (a registered type: 'hydraulic', 'rubber', ...); each type's table "
+        "holds its parameters"
     )
     hydraulic: HydraulicMountParameters = Field(
         description="the hydraulic mount along w (its rubber part is the mount's rubber)"
