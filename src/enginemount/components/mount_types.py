@@ -30,14 +30,14 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 from numba import njit
 
-from enginemount.components import hydraulic_mount, rubber_mount
+from enginemount.components import hydraulic_mount, rubber_mount, viscoelastic_mount
 from enginemount.errors import InputError
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
 #: Most internal states one mount of any type has (the compiled code's scratch size).
-MAX_STATES = hydraulic_mount.N_STATES
+MAX_STATES = max(hydraulic_mount.N_STATES, viscoelastic_mount.MAX_BRANCHES)
 
 
 class MountType(Protocol):
@@ -103,7 +103,7 @@ class MountType(Protocol):
         ...
 
 
-_TYPES: tuple[MountType, ...] = (hydraulic_mount.TYPE, rubber_mount.TYPE)
+_TYPES: tuple[MountType, ...] = (hydraulic_mount.TYPE, rubber_mount.TYPE, viscoelastic_mount.TYPE)
 _BY_NAME = {t.name: t for t in _TYPES}
 if len({t.code for t in _TYPES if t.code}) != sum(1 for t in _TYPES if t.code):
     raise RuntimeError("two mount types share a compiled dispatch code")
@@ -148,6 +148,8 @@ def bank(
     """State rates and axial forces of the n mounts of one block of type ``code``."""
     if code == hydraulic_mount.CODE:
         hydraulic_mount.bank(y, s, n, p, o, displacement, velocity, dydt, forces)
+    elif code == viscoelastic_mount.CODE:
+        viscoelastic_mount.bank(y, s, n, p, o, displacement, velocity, dydt, forces)
 
 
 @njit(cache=True)
@@ -155,6 +157,8 @@ def force(code: int, y: np.ndarray, s: int, p: np.ndarray, o: int, stride: int, 
     """Axial force F of one mount (the part not in the linear matrices) [N]."""
     if code == hydraulic_mount.CODE:
         return hydraulic_mount.force(y, s, p, o, x, v, stride)
+    if code == viscoelastic_mount.CODE:
+        return viscoelastic_mount.force(y, s, p, o, x)
     return 0.0
 
 
@@ -163,6 +167,8 @@ def jacobian(code: int, y: np.ndarray, s: int, p: np.ndarray, o: int, stride: in
     """d(state rates)/d(states) of one mount into its diagonal block of ``jac``."""
     if code == hydraulic_mount.CODE:
         hydraulic_mount.jacobian(y, s, p, o, jac, stride)
+    elif code == viscoelastic_mount.CODE:
+        viscoelastic_mount.jacobian(y, s, p, o, jac)
 
 
 @njit(cache=True)
@@ -170,6 +176,8 @@ def force_gradient(code: int, y: np.ndarray, s: int, p: np.ndarray, o: int, stri
     """dF/d(states) of one mount into ``grad``."""
     if code == hydraulic_mount.CODE:
         hydraulic_mount.force_gradient(y, s, p, o, grad, stride)
+    elif code == viscoelastic_mount.CODE:
+        viscoelastic_mount.force_gradient(y, s, p, o, grad)
 
 
 @njit(cache=True)
@@ -179,4 +187,6 @@ def input_gradient(
     """d(state rates)/dX_e and /dV_e into ``d_dx``, ``d_dv``; returns (dF/dX_e, dF/dV_e)."""
     if code == hydraulic_mount.CODE:
         return hydraulic_mount.input_gradient(p, o, stride, d_dx, d_dv)
+    if code == viscoelastic_mount.CODE:
+        return viscoelastic_mount.input_gradient(p, o, d_dx, d_dv)
     return 0.0, 0.0

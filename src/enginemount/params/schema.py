@@ -13,6 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, Field, WithJsonSchema, model_validator
 
 from enginemount.components import mount_types
+from enginemount.components.viscoelastic_mount import ViscoelasticMountParameters
 from enginemount.params.crank_train import CrankTrainParameters
 from enginemount.params.fields import StrictModel, quantity, vector
 
@@ -154,6 +155,9 @@ class EngineMountLayout(StrictModel):
     )
     hydraulic: HydraulicMountParameters = Field(
         description="the hydraulic mount along w (its rubber part is the mount's rubber)"
+    )
+    viscoelastic: ViscoelasticMountParameters | None = Field(
+        None, description="the Maxwell branches of a viscoelastic mount along w (needed for type 'viscoelastic')"
     )
 
     @model_validator(mode="after")
