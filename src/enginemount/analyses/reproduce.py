@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +31,7 @@ from enginemount.analyses.time_response import simulate
 from enginemount.components.road import SineRoad
 from enginemount.model.vehicle import build_model
 from enginemount.params.loading import ParameterSet
-from enginemount.results.store import PointStore
+from enginemount.results.store import PointStore, settings_record
 
 ENGINE_SPEED_RPM = 3000.0
 ROAD_AMPLITUDE = 5e-3
@@ -73,7 +73,7 @@ def run(
     frequencies = np.geomspace(freq_min, freq_max, points)
     config = {
         "study": "reproduce", "parameters": parameters.to_json(), "frequencies": frequencies.tolist(),
-        "settings": str(asdict(SweepSettings().steady_state)),
+        "settings": settings_record(SweepSettings()),
     }  # fmt: skip
     store = PointStore(folder, config, resume)
     sweep = road_sweep(
