@@ -57,29 +57,59 @@ with amplitude, so a fit naming any of them needs data at two or more amplitudes
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import xarray as xr
 
-from enginemount import __version__
 from enginemount.analyses.dynamic_stiffness import rig_stiffness
+from enginemount.analyses.identification.measurements import (
+    COLUMNS,
+    MeasuredStiffness,
+    measurements_from_dataset,
+    read_measurements,
+)
+from enginemount.analyses.identification.record import identified_table, write_identified
+from enginemount.analyses.identification.result import RESIDUAL_COLUMNS, IdentificationResult, _unit
+from enginemount.analyses.identification.statistics import (
+    CORRELATION_LIMIT,
+    RELATIVE_ERROR_LIMIT,
+    SINGULAR_LIMIT,
+    _wrap,
+)
+from enginemount.analyses.identification.statistics import _confidence as _confidence
+from enginemount.analyses.identification.statistics import _flags as _flags
 from enginemount.errors import InputError
-from enginemount.params.loading import iter_leaves, load_mount
-from enginemount.params.schema import HydraulicMountParameters, MountFile
+from enginemount.params.schema import HydraulicMountParameters
 from enginemount.solvers.periodic import SteadyStateSettings
 
-#: The CSV columns of measured data (those that ``enginemount mount-stiffness --csv`` writes).
-COLUMNS = ("amplitude_m", "frequency_hz", "stiffness_n_per_m", "loss_angle_deg")
+#: The public names, defined here or in the modules of the parts.
+__all__ = [
+    "AMPLITUDE_DEPENDENT",
+    "BOUND_FACTOR",
+    "COLUMNS",
+    "CORRELATION_LIMIT",
+    "DEFAULT_FIT",
+    "DIFFERENCE_STEP",
+    "FAILED_POINT_RESIDUAL",
+    "FITTABLE",
+    "FIT_SETTINGS",
+    "RELATIVE_ERROR_LIMIT",
+    "RESIDUAL_COLUMNS",
+    "SINGULAR_LIMIT",
+    "IdentificationResult",
+    "MeasuredStiffness",
+    "check_fit_names",
+    "fit_mount",
+    "identified_table",
+    "measurements_from_dataset",
+    "read_measurements",
+    "write_identified",
+]
 
 #: Parameters that may be fitted: every numeric field of :class:`HydraulicMountParameters`.
 FITTABLE = tuple(name for name in HydraulicMountParameters.model_fields if name != "decoupler_mode")
-
 #: Fitted when ``fit`` is not given: the rubber rate (the low-frequency |K*|), the upper
 #: chamber's compliance (the locked-track hardening A_p^2/C1 above the track resonance),
 #: the track's inertia (where the resonance lies, with C1), its laminar and turbulent
@@ -93,7 +123,6 @@ DEFAULT_FIT = (
     "track_turbulent_resistance",
     "decoupler_resistance",
 )
-
 #: Parameters whose effect on K* at one amplitude cannot be told from that of a linear one.
 AMPLITUDE_DEPENDENT = (
     "track_turbulent_resistance",
@@ -105,18 +134,10 @@ AMPLITUDE_DEPENDENT = (
     "area_switch_width",
     "area_switch_pressure",
 )
-
 #: Each fitted parameter stays within this factor of its base value, either way.
 BOUND_FACTOR = 100.0
 #: Forward-difference step of the Jacobian in ln p (a 1 % change of the parameter).
 DIFFERENCE_STEP = 0.01
-#: Relative standard error above which a parameter counts as not determined by the data.
-RELATIVE_ERROR_LIMIT = 1.0
-#: Correlation magnitude above which two fitted parameters count as not told apart.
-CORRELATION_LIMIT = 0.95
-#: J^T J is treated as singular along directions whose singular value of J is below this
-#: fraction of the largest.
-SINGULAR_LIMIT = 1e-8
 #: Rig settings of the fit: the rig's defaults but for the integrator's rtol 1e-6 (rig: 1e-7).
 #: Measured on ``geometry-start`` at 1 and 0.1 mm, 1-20 Hz: |K*| changes by at most 1.1e-8
 #: relative and the loss angle by 2.1e-8 rad (a millionth of a 2 % measurement), at less than
@@ -127,202 +148,6 @@ FIT_SETTINGS = SteadyStateSettings(rtol=1e-6, atol=1e-8)
 FAILED_POINT_RESIDUAL = 1e3
 
 
-# ------------------------------------------------------------------ measured data
-@dataclass(frozen=True)
-class MeasuredStiffness:
-    """Measured dynamic stiffness, one entry per point, SI.
-
-    Attributes
-    ----------
-    amplitude
-        Displacement amplitude A [m].
-    frequency
-        Excitation frequency f [Hz].
-    stiffness
-        |K*| [N/m].
-    loss_angle
-        arg K* [rad].
-    labels
-        Where each point came from, for messages (e.g. ``"row 3 (line 4)"``).
-    source
-        The file (or other origin) of the data.
-    skipped
-        Rows left out, each with the reason.
-    """
-
-    amplitude: np.ndarray
-    frequency: np.ndarray
-    stiffness: np.ndarray
-    loss_angle: np.ndarray
-    labels: tuple[str, ...] = ()
-    source: str = "data"
-    skipped: tuple[str, ...] = ()
-
-    def __post_init__(self) -> None:
-        arrays = {}
-        for name in ("amplitude", "frequency", "stiffness", "loss_angle"):
-            array = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
-            if array.ndim != 1:
-                raise InputError(f"{self.source}: {name} must be one value per point (1-D)")
-            arrays[name] = array
-            object.__setattr__(self, name, array)
-        sizes = {a.size for a in arrays.values()}
-        if len(sizes) != 1:
-            raise InputError(f"{self.source}: amplitude, frequency, stiffness and loss_angle differ in length")
-        count = sizes.pop()
-        if count == 0:
-            raise InputError(f"{self.source}: no measured points; give at least one row of {', '.join(COLUMNS)}")
-        labels = self.labels or tuple(f"point {i + 1}" for i in range(count))
-        if len(labels) != count:
-            raise InputError(f"{self.source}: {len(labels)} labels for {count} points")
-        object.__setattr__(self, "labels", tuple(labels))
-        for i in range(count):
-            _check_point(
-                f"{self.source}, {labels[i]}",
-                arrays["amplitude"][i],
-                arrays["frequency"][i],
-                arrays["stiffness"][i],
-                math.degrees(arrays["loss_angle"][i]),
-            )
-
-    @property
-    def size(self) -> int:
-        """Number of points."""
-        return int(self.amplitude.size)
-
-    @property
-    def amplitudes(self) -> np.ndarray:
-        """The distinct amplitudes [m], ascending."""
-        return np.unique(self.amplitude)
-
-
-def _check_point(where: str, amplitude: float, frequency: float, stiffness: float, loss_angle_deg: float) -> None:
-    checks = (
-        ("amplitude_m", amplitude, "a displacement amplitude > 0 and at most 0.05 m", 0.0, 0.05),
-        ("frequency_hz", frequency, "a frequency > 0 Hz", 0.0, math.inf),
-        ("stiffness_n_per_m", stiffness, "a dynamic stiffness |K*| > 0 N/m", 0.0, math.inf),
-        ("loss_angle_deg", loss_angle_deg, "a loss angle between -180 and 180 deg", -180.0, 180.0),
-    )
-    for name, value, allowed, low, high in checks:
-        if not math.isfinite(value):
-            raise InputError(f"{where}: {name} = {value!r}: must be a finite number ({allowed})")
-        inside = (low <= value <= high) if name == "loss_angle_deg" else (low < value <= high)
-        if not inside:
-            raise InputError(f"{where}: {name} = {value!r}: must be {allowed}")
-
-
-def read_measurements(path: str | Path) -> MeasuredStiffness:
-    """Read measured dynamic stiffness from a CSV file.
-
-    The file has a header row with at least the columns ``amplitude_m, frequency_hz,
-    stiffness_n_per_m, loss_angle_deg`` (SI, loss angle in degrees: what ``enginemount
-    mount-stiffness --csv`` writes), one row per point; other columns are ignored, except
-    ``branch`` (written by ``mount-stiffness --branches``): where a point has several branches
-    (coexisting responses) the data do not say which one a tester would see, so the point is
-    left out and listed in :attr:`MeasuredStiffness.skipped`.
-
-    Raises
-    ------
-    InputError
-        Naming the row (and its line in the file), the column, the value and what is allowed:
-        for a missing file or column, an empty file, a value that is not a number, NaN, a
-        non-positive amplitude, frequency or stiffness, or a loss angle outside +-180 deg.
-    """
-    source = str(path)
-    file = Path(path)
-    if not file.is_file():
-        raise InputError(f"--data = {source!r}: {'is a directory' if file.is_dir() else 'no such file'}")
-    try:
-        with file.open(newline="") as handle:
-            lines = list(csv.reader(handle))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{source}: cannot read the file: {exc}") from None
-    while lines and not any(cell.strip() for cell in lines[0]):
-        lines.pop(0)
-    if not lines:
-        raise InputError(f"{source}: the file is empty; it needs a header row {','.join(COLUMNS)} and data rows")
-    header = [cell.strip() for cell in lines[0]]
-    missing = [c for c in COLUMNS if c not in header]
-    if missing:
-        raise InputError(
-            f"{source}, header (line 1): missing column(s) {', '.join(missing)}; found {', '.join(header) or 'none'}; "
-            f"the file needs the columns {', '.join(COLUMNS)} (extra columns are ignored)"
-        )
-    index = {name: header.index(name) for name in (*COLUMNS, "branch") if name in header}
-    values: list[tuple[float, ...]] = []
-    labels: list[str] = []
-    branches: list[str] = []
-    line_number = 1
-    row_number = 0
-    for cells in lines[1:]:
-        line_number += 1
-        if not any(cell.strip() for cell in cells):
-            continue
-        row_number += 1
-        label = f"row {row_number} (line {line_number})"
-        if len(cells) < len(header):
-            raise InputError(f"{source}, {label}: {len(cells)} field(s), the header has {len(header)}")
-        numbers = []
-        for name in COLUMNS:
-            text = cells[index[name]].strip()
-            try:
-                numbers.append(float(text))
-            except ValueError:
-                raise InputError(f"{source}, {label}: {name} = {text!r}: not a number") from None
-        _check_point(f"{source}, {label}", *numbers)
-        values.append(tuple(numbers))
-        labels.append(label)
-        branches.append(cells[index["branch"]].strip() if "branch" in index else "")
-    if not values:
-        raise InputError(f"{source}: the file has a header but no data rows")
-    keep = list(range(len(values)))
-    skipped: list[str] = []
-    if "branch" in index:
-        by_point: dict[tuple[float, float], list[int]] = {}
-        for i, v in enumerate(values):
-            by_point.setdefault((v[0], v[1]), []).append(i)
-        keep = []
-        for (amplitude, frequency), members in by_point.items():
-            if len({branches[i] for i in members}) > 1:
-                skipped.append(
-                    f"amplitude {amplitude:g} m, frequency {frequency:g} Hz ({', '.join(labels[i] for i in members)}): "
-                    f"{len(members)} coexisting branches; the data do not say which one the tester sees"
-                )
-            else:
-                keep.extend(members)
-        keep.sort()
-        if not keep:
-            raise InputError(f"{source}: every point has several branches; nothing left to fit")
-    data = np.array([values[i] for i in keep])
-    return MeasuredStiffness(
-        amplitude=data[:, 0],
-        frequency=data[:, 1],
-        stiffness=data[:, 2],
-        loss_angle=np.radians(data[:, 3]),
-        labels=tuple(labels[i] for i in keep),
-        source=source,
-        skipped=tuple(skipped),
-    )
-
-
-def measurements_from_dataset(result: xr.Dataset, branch: int = 0, source: str = "rig result") -> MeasuredStiffness:
-    """The points of a :func:`~enginemount.analyses.dynamic_stiffness.dynamic_stiffness` result as data.
-
-    One point per amplitude and frequency, from ``branch`` (0: the softest response; without
-    branches the only one). Points that are NaN there (failed runs) raise InputError.
-    """
-    amplitude, frequency = np.meshgrid(result["amplitude"].values, result["frequency"].values, indexing="ij")
-    stiffness = result["stiffness"].values[:, :, branch]
-    loss = result["loss_angle"].values[:, :, branch]
-    labels = tuple(
-        f"amplitude {a:g} m, frequency {f:g} Hz" for a, f in zip(amplitude.ravel(), frequency.ravel(), strict=True)
-    )
-    return MeasuredStiffness(
-        amplitude.ravel(), frequency.ravel(), stiffness.ravel(), np.radians(loss.ravel()), labels, source
-    )
-
-
-# ------------------------------------------------------------------ the rig at the measured points
 def _distinct_points(data: MeasuredStiffness) -> tuple[list[tuple[float, float]], np.ndarray]:
     """Distinct (amplitude, frequency) pairs and, per data point, the index of its pair."""
     pairs: dict[tuple[float, float], int] = {}
@@ -330,134 +155,6 @@ def _distinct_points(data: MeasuredStiffness) -> tuple[list[tuple[float, float]]
     for i, (a, f) in enumerate(zip(data.amplitude.tolist(), data.frequency.tolist(), strict=True)):
         where[i] = pairs.setdefault((a, f), len(pairs))
     return list(pairs), where
-
-
-# ------------------------------------------------------------------ the fit
-@dataclass(frozen=True)
-class IdentificationResult:
-    """What :func:`fit_mount` found.
-
-    Attributes
-    ----------
-    base, mount
-        The base mount and the fitted one (the base with the fitted values).
-    fitted
-        The fitted parameters (field names), in the order of the arrays below.
-    base_values, values
-        Their base and fitted values (SI).
-    lower_bounds, upper_bounds
-        Their bounds (SI).
-    relative_standard_error
-        Standard error of ln p, i.e. relative to the value, from max(s^2, 1) (J^T J)^-1 (inf
-        where the data do not determine it at all).
-    correlation
-        Correlation matrix of the fitted parameters (NaN rows for undetermined ones).
-    unidentifiable
-        Fitted parameters the data cannot determine or tell apart, each with the reason.
-    at_bound
-        Fitted parameters that ended at a bound (their standard error then means little).
-    data
-        The measured points.
-    model_stiffness, model_loss_angle
-        The fitted mount's |K*| [N/m] and arg K* [rad] at those points.
-    stiffness_residual, loss_angle_residual
-        The weighted residuals (model minus measurement, over the stated uncertainty).
-    stiffness_uncertainty, loss_angle_uncertainty
-        The stated uncertainties: relative for |K*|, radians for the loss angle.
-    residual_variance
-        s^2 = sum of squared weighted residuals / (m - n) (near 1 when the stated
-        uncertainties are right).
-    rms_residual
-        Root-mean-square weighted residual.
-    success, message
-        From :func:`scipy.optimize.least_squares`.
-    iterations, rig_runs
-        Jacobian evaluations, and rig runs (one point, one parameter set) in all.
-    """
-
-    base: HydraulicMountParameters
-    mount: HydraulicMountParameters
-    fitted: tuple[str, ...]
-    base_values: np.ndarray
-    values: np.ndarray
-    lower_bounds: np.ndarray
-    upper_bounds: np.ndarray
-    relative_standard_error: np.ndarray
-    correlation: np.ndarray
-    unidentifiable: dict[str, str]
-    at_bound: tuple[str, ...]
-    data: MeasuredStiffness
-    model_stiffness: np.ndarray
-    model_loss_angle: np.ndarray
-    stiffness_residual: np.ndarray
-    loss_angle_residual: np.ndarray
-    stiffness_uncertainty: float
-    loss_angle_uncertainty: float
-    residual_variance: float
-    rms_residual: float
-    success: bool
-    message: str
-    iterations: int
-    rig_runs: int
-    correlated_pairs: tuple[tuple[str, str, float], ...] = field(default=())
-
-    def standard_error(self) -> np.ndarray:
-        """Standard errors of the fitted values (SI, to first order: value x relative error)."""
-        return self.values * self.relative_standard_error
-
-    def rows(self) -> list[dict[str, Any]]:
-        """Per measured point: the data, the model and the weighted residuals (CSV-ready)."""
-        out = []
-        for i in range(self.data.size):
-            out.append(
-                {
-                    "point": self.data.labels[i],
-                    "amplitude_m": float(self.data.amplitude[i]),
-                    "frequency_hz": float(self.data.frequency[i]),
-                    "stiffness_n_per_m": float(self.data.stiffness[i]),
-                    "model_stiffness_n_per_m": float(self.model_stiffness[i]),
-                    "loss_angle_deg": math.degrees(float(self.data.loss_angle[i])),
-                    "model_loss_angle_deg": math.degrees(float(self.model_loss_angle[i])),
-                    "stiffness_residual": float(self.stiffness_residual[i]),
-                    "loss_angle_residual": float(self.loss_angle_residual[i]),
-                }
-            )
-        return out
-
-    def parameter_rows(self) -> list[dict[str, Any]]:
-        """Per fitted parameter: base and fitted value, standard errors, bounds and flag."""
-        out = []
-        for k, name in enumerate(self.fitted):
-            flags = []
-            if name in self.unidentifiable:
-                flags.append(self.unidentifiable[name])
-            if name in self.at_bound:
-                flags.append("at a bound")
-            out.append(
-                {
-                    "parameter": name,
-                    "unit": _unit(name),
-                    "base_value": float(self.base_values[k]),
-                    "value": float(self.values[k]),
-                    "standard_error": float(self.standard_error()[k]),
-                    "relative_standard_error": float(self.relative_standard_error[k]),
-                    "lower_bound": float(self.lower_bounds[k]),
-                    "upper_bound": float(self.upper_bounds[k]),
-                    "flag": "; ".join(flags),
-                }
-            )
-        return out
-
-
-RESIDUAL_COLUMNS = (
-    "point", "amplitude_m", "frequency_hz", "stiffness_n_per_m", "model_stiffness_n_per_m",
-    "loss_angle_deg", "model_loss_angle_deg", "stiffness_residual", "loss_angle_residual",
-)  # fmt: skip
-
-
-def _unit(name: str) -> str:
-    extra = HydraulicMountParameters.model_fields[name].json_schema_extra
-    return str(extra.get("unit", "")) if isinstance(extra, dict) else ""
 
 
 def check_fit_names(fit: Sequence[str] | None, data: MeasuredStiffness | None = None) -> tuple[str, ...]:
@@ -693,144 +390,4 @@ def fit_mount(
         iterations=int(solution.njev or 0),
         rig_runs=runs,
         correlated_pairs=pairs,
-    )
-
-
-def _wrap(angle: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
-
-
-def _confidence(jac: np.ndarray, variance: float) -> tuple[np.ndarray, np.ndarray]:
-    """Standard errors and correlation of x from the Jacobian: covariance s^2 (J^T J)^-1.
-
-    Computed from the SVD J = U S V^T, (J^T J)^-1 = V S^-2 V^T. Directions with a singular
-    value below :data:`SINGULAR_LIMIT` of the largest are undetermined: every parameter taking
-    part in one gets an infinite standard error and NaN correlations.
-    """
-    n = jac.shape[1]
-    _, singular, vt = np.linalg.svd(jac, full_matrices=False)
-    largest = singular[0] if singular.size and singular[0] > 0 else 0.0
-    keep = singular > SINGULAR_LIMIT * largest if largest > 0 else np.zeros(singular.size, dtype=bool)
-    v = vt.T
-    covariance = variance * (v[:, keep] / singular[keep] ** 2) @ v[:, keep].T
-    undetermined = np.zeros(n, dtype=bool)
-    for k in np.flatnonzero(~keep):
-        undetermined |= np.abs(v[:, k]) > 1e-3
-    error = np.sqrt(np.clip(np.diag(covariance), 0.0, None))
-    error[undetermined] = np.inf
-    with np.errstate(invalid="ignore", divide="ignore"):
-        correlation = covariance / np.outer(error, error)
-    correlation[undetermined, :] = np.nan
-    correlation[:, undetermined] = np.nan
-    np.fill_diagonal(correlation, 1.0)
-    return error, correlation
-
-
-def _flags(
-    names: tuple[str, ...], relative_error: np.ndarray, correlation: np.ndarray
-) -> tuple[dict[str, str], tuple[tuple[str, str, float], ...]]:
-    flags: dict[str, list[str]] = {}
-    pairs = []
-    for k, name in enumerate(names):
-        if not np.isfinite(relative_error[k]):
-            flags.setdefault(name, []).append("not determined (J^T J singular)")
-        elif relative_error[k] > RELATIVE_ERROR_LIMIT:
-            flags.setdefault(name, []).append(
-                f"relative standard error {relative_error[k]:.3g} > {RELATIVE_ERROR_LIMIT:g}"
-            )
-    for i in range(len(names)):
-        for j in range(i + 1, len(names)):
-            r = correlation[i, j]
-            if np.isfinite(r) and abs(r) > CORRELATION_LIMIT:
-                pairs.append((names[i], names[j], float(r)))
-                flags.setdefault(names[i], []).append(f"correlation {r:+.3f} with {names[j]}")
-                flags.setdefault(names[j], []).append(f"correlation {r:+.3f} with {names[i]}")
-    return {name: "; ".join(texts) for name, texts in flags.items()}, tuple(pairs)
-
-
-# ------------------------------------------------------------------ the mount file
-def identified_table(
-    base: str | Path,
-    result: IdentificationResult,
-    *,
-    data: str,
-    command: str,
-    name: str,
-) -> dict[str, Any]:
-    """The mount file recording a fit: every value with its source, and ``[identification]``.
-
-    Parameters
-    ----------
-    base
-        The base mount's built-in name or file (its sources are copied for the values kept).
-    result
-        The fit.
-    data
-        The measured data file, as named in the sources.
-    command
-        The command line recorded.
-    name
-        The mount's name.
-    """
-    loaded = load_mount(base)
-    model = loaded.model
-    assert isinstance(model, MountFile)
-    hydraulic: dict[str, Any] = {}
-    fitted = dict(zip(result.fitted, range(len(result.fitted)), strict=True))
-    for path, value, unit in iter_leaves(model.hydraulic, "hydraulic"):
-        key = path.split(".", 1)[1]
-        if key in fitted:
-            k = fitted[key]
-            error = result.relative_standard_error[k]
-            note = f"; {result.unidentifiable[key]}" if key in result.unidentifiable else ""
-            bound = "; at a bound of the fit" if key in result.at_bound else ""
-            source = (
-                f"fitted by enginemount fit-mount to {data} ({result.data.size} points; the command is in "
-                f"[identification]), relative standard error {_percent(error)}{note}{bound}; base value "
-                f"{result.base_values[k]:.6g} {unit} from {loaded.origin}"
-            )
-            entry_value: Any = f"{float(result.values[k])!r} {unit}".strip()
-        else:
-            base_source = loaded.sources.get(path) or loaded.derived.get(path, "")
-            source = f"{loaded.origin}: {base_source}" if base_source else f"from {loaded.origin}"
-            entry_value = f"{float(value)!r} {unit}".strip() if isinstance(value, float) else value
-        hydraulic[key] = {"value": entry_value, "source": source}
-    described = ", ".join(result.fitted)
-    return {
-        "name": name,
-        "description": (
-            f"{model.name or loaded.origin} with {described} identified from {data} (enginemount fit-mount)"
-        ),
-        "hydraulic": hydraulic,
-        "identification": {
-            "command": command,
-            "base": loaded.origin,
-            "data": data,
-            "points": result.data.size,
-            "fitted": list(result.fitted),
-            "relative_standard_error": {
-                n: float(e) for n, e in zip(result.fitted, result.relative_standard_error, strict=True)
-            },
-            "unidentifiable": [n for n in result.fitted if n in result.unidentifiable],
-            "rms_residual": result.rms_residual,
-            "package_version": __version__,
-        },
-    }
-
-
-def _percent(error: float) -> str:
-    return f"{100 * error:.3g} %" if np.isfinite(error) else "infinite (not determined)"
-
-
-def write_identified(table: dict[str, Any], out: str | Path) -> Any:
-    """Validate the mount file table and write it (atomically); returns the loaded set."""
-    from enginemount.params.writing import write_parameter_file
-
-    return write_parameter_file(
-        table,
-        "mount",
-        out,
-        "Written by enginemount fit-mount: the base mount with parameters identified from test data.\n"
-        "Each fitted value's source gives its relative standard error; [identification] records the fit.",
     )
