@@ -10,12 +10,12 @@ Three conveniences apply to ``hydraulic`` tables:
 - ``base = "NAME"`` (a built-in mount name or a mount file path) starts from that mount's
   ``[hydraulic]`` table; the keys given beside ``base`` override it;
 - a ``geometry`` sub-table describes the mount by geometry and fluid; the lumped parameters it
-  determines are derived from it (:func:`enginemount.components.hydraulic_mount.lumped_from_geometry`)
+  determines are derived from it (:func:`enginemount.components.hydraulic_geometry.lumped_from_geometry`)
   and may not be given as well;
 - in a vehicle's mount, ``size_to_rate = true`` beside ``base`` scales the base's fluid part by
   similarity to the mount's own axial rate k_w (s = k_w / k_r(base): compliances divided by s;
   inertances, resistances, R0 and P0 multiplied by s;
-  :func:`enginemount.components.hydraulic_mount.sized_to_rate`); keys given beside it override
+  :func:`enginemount.components.hydraulic_geometry.sized_to_rate`); keys given beside it override
   the sized values.
 
 In a vehicle's mount, a ``hydraulic`` table without ``rubber_stiffness`` / ``rubber_damping``
@@ -38,8 +38,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ValidationError
 
-from enginemount.components.hydraulic_mount import SIMILARITY_EXPONENTS, lumped_from_geometry, sized_to_rate
+from enginemount.components.hydraulic_geometry import SIMILARITY_EXPONENTS, lumped_from_geometry, sized_to_rate
 from enginemount.errors import InputError, ParameterError
+from enginemount.params.json_schema import json_schema as json_schema
+from enginemount.params.problems import _Collector, _show
 from enginemount.params.schema import (
     DERIVED_FROM_GEOMETRY,
     EngineMountLayout,
@@ -147,107 +149,6 @@ def _strip_sources(tree: Any, prefix: str, sources: dict[str, str]) -> Any:
     if isinstance(tree, list):
         return [_strip_sources(v, f"{prefix}[{i}]", sources) for i, v in enumerate(tree)]
     return tree
-
-
-class _Collector:
-    """Collects located problems across a whole file before raising once."""
-
-    def __init__(self, origin: str) -> None:
-        self.origin = origin
-        self.problems: list[str] = []
-
-    def add(self, text: str) -> None:
-        self.problems.append(text)
-
-    def validation(self, exc: ValidationError, model: type[BaseModel], prefix: str, data: Any) -> None:
-        for error in exc.errors(include_url=False):
-            loc = tuple(error["loc"])
-            path = _join(prefix, loc)
-            kind = error["type"]
-            value = error.get("input")
-            if kind == "missing":
-                self.add(f"{path}: missing; {_describe(model, loc)}")
-            elif kind == "extra_forbidden":
-                allowed = _allowed_keys(model, loc[:-1])
-                self.add(f"{path} = {_show(value)}: unknown key; allowed here: {', '.join(allowed)}")
-            else:
-                message = error["msg"]
-                if message.startswith("Value error, "):
-                    message = message[len("Value error, ") :]
-                unit = _unit_at(model, loc)
-                suffix = f" (unit: {unit})" if unit else ""
-                if isinstance(value, dict) and not loc:
-                    self.add(f"{prefix or '(top level)'}: {message}")
-                elif isinstance(value, dict):
-                    self.add(f"{path}: {message}")
-                else:
-                    self.add(f"{path} = {_show(value)}: {message}{suffix}")
-
-    def raise_if_any(self) -> None:
-        if self.problems:
-            raise ParameterError(self.problems, source=self.origin)
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, float) and math.isnan(value):
-        return "nan"
-    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else repr(value)
-
-
-def _join(prefix: str, loc: tuple[Any, ...]) -> str:
-    path = prefix
-    for part in loc:
-        if isinstance(part, int):
-            path += f"[{part}]"
-        else:
-            path = f"{path}.{part}" if path else str(part)
-    return path or "(top level)"
-
-
-def _resolve_loc(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[type[BaseModel] | None, str]:
-    """The model that holds the last element of ``loc`` and that element's name."""
-    parts = list(loc)
-    current: type[BaseModel] | None = model
-    i = 0
-    while i < len(parts) - 1 and current is not None:
-        name = parts[i]
-        info = current.model_fields.get(name) if isinstance(name, str) else None
-        if info is None:
-            return None, ""
-        annotation = info.annotation
-        origin = getattr(annotation, "__origin__", None)
-        if origin is dict:
-            current = annotation.__args__[1]
-            i += 2
-            continue
-        current = annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
-        i += 1
-    if current is None or i >= len(parts):
-        return current, ""
-    return current, str(parts[i])
-
-
-def _allowed_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
-    holder, _ = _resolve_loc(model, (*loc, "_"))
-    return sorted(holder.model_fields) if holder is not None else []
-
-
-def _unit_at(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    holder, name = _resolve_loc(model, loc)
-    if holder is None or name not in holder.model_fields:
-        return ""
-    extra = holder.model_fields[name].json_schema_extra
-    return str(extra.get("unit", "")) if isinstance(extra, dict) else ""
-
-
-def _describe(model: type[BaseModel], loc: tuple[Any, ...]) -> str:
-    holder, name = _resolve_loc(model, loc)
-    if holder is None or name not in holder.model_fields:
-        return "required"
-    info = holder.model_fields[name]
-    unit = _unit_at(model, loc)
-    text = f"required: {info.description}" if info.description else "required"
-    return text + (f" [{unit}]" if unit else "")
 
 
 def _resolve_hydraulic(
@@ -546,58 +447,3 @@ def mount_of(parameters: ParameterSet, mount: str | None) -> tuple[str, Hydrauli
     if mount not in mounts:
         raise ParameterError(f"mount {mount!r} is not in {parameters.origin}; its mounts: {', '.join(mounts)}")
     return mount, mounts[mount].hydraulic
-
-
-def json_schema(kind: Kind) -> dict[str, Any]:
-    """JSON Schema of a vehicle or mount parameter file, for editors.
-
-    It describes the file as written, not only the validated model: any value may be a
-    ``{value, source}`` table, and a ``hydraulic`` table may use ``base`` and ``geometry``
-    (so none of its keys is required by the schema itself; the loader checks completeness).
-    """
-    model_cls: type[BaseModel] = VehicleParameters if kind == "vehicle" else MountFile
-    schema = model_cls.model_json_schema(mode="validation")
-    definitions = schema.setdefault("$defs", {})
-    geometry = HydraulicGeometry.model_json_schema(mode="validation")
-    definitions.update(geometry.pop("$defs", {}))
-    definitions["HydraulicGeometry"] = geometry
-    for definition in [schema, *definitions.values()]:
-        for name, prop in list(definition.get("properties", {}).items()):
-            definition["properties"][name] = _with_source_table(prop)
-    hydraulic = definitions["HydraulicMountParameters"]
-    hydraulic["properties"]["base"] = {
-        "type": "string",
-        "description": "built-in mount name or mount file to start from; keys given here override it",
-    }
-    hydraulic["properties"]["geometry"] = {"$ref": "#/$defs/HydraulicGeometry"}
-    hydraulic["properties"]["size_to_rate"] = {
-        "type": "boolean",
-        "description": (
-            "in a vehicle's mount, with base: the base's fluid part scaled by similarity to the mount's axial "
-            "rate, s = k_w / k_r(base) (compliances / s; inertances, resistances, R0 and P0 x s)"
-        ),
-    }
-    hydraulic.pop("required", None)
-    for name in ("rubber_stiffness", "rubber_damping"):
-        hydraulic["properties"][name]["description"] += (
-            " (in a vehicle's mount, defaults to the mount's rate / damping along w)"
-        )
-    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
-    schema["title"] = f"enginemount {kind} parameter file"
-    return schema
-
-
-def _with_source_table(prop: dict[str, Any]) -> dict[str, Any]:
-    """Let a property also be written as ``{ value = ..., source = "..." }``."""
-    if "$ref" in prop and len(prop) == 1:
-        return prop
-    value_schema = {k: v for k, v in prop.items() if k not in ("description", "title", "unit", "default")}
-    table = {
-        "type": "object",
-        "properties": {"value": value_schema, "source": {"type": "string"}},
-        "required": ["value"],
-        "additionalProperties": False,
-    }
-    wrapped = {k: v for k, v in prop.items() if k in ("description", "title", "unit", "default")}
-    wrapped["anyOf"] = [value_schema, table]
-    return wrapped

@@ -74,7 +74,7 @@ class HydraulicMountParameters(StrictModel):
 class HydraulicGeometry(StrictModel):
     """Geometry and fluid of a hydraulic mount, converted to lumped parameters.
 
-    The formulas are in :func:`enginemount.components.hydraulic_mount.lumped_from_geometry`
+    The formulas are in :func:`enginemount.components.hydraulic_geometry.lumped_from_geometry`
     and in ``docs/hydraulic-mount.md``.
     """
 
