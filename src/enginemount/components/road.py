@@ -115,7 +115,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeAlias
 
 import numpy as np
 from numba import njit
@@ -152,8 +152,8 @@ ISO_8608_COMPONENT_COUNT = 2819
 
 RoadClass = Literal["A", "B", "C", "D", "E", "F", "G", "H"]
 
-_Phase = quantity("rad", "phi_w: phase of one wheel's road sine, eq. (R3)")
-_Speed = quantity("m/s", "v: vehicle speed, forward (+x), eqs (R1), (R2)", gt=0)
+_Phase: TypeAlias = Annotated[float, *quantity("rad", "phi_w: phase of one wheel's road sine, eq. (R3)")]
+_Speed: TypeAlias = Annotated[float, *quantity("m/s", "v: vehicle speed, forward (+x), eqs (R1), (R2)", gt=0)]
 
 
 class SineRoad(StrictModel):
@@ -164,8 +164,8 @@ class SineRoad(StrictModel):
     """
 
     kind: Literal["sine"] = "sine"
-    amplitude: quantity("m", "A: amplitude of the road displacement, eq. (R3)", ge=0)
-    frequency: quantity("Hz", "f: frequency of the road displacement, eq. (R3)", gt=0)
+    amplitude: Annotated[float, *quantity("m", "A: amplitude of the road displacement, eq. (R3)", ge=0)]
+    frequency: Annotated[float, *quantity("Hz", "f: frequency of the road displacement, eq. (R3)", gt=0)]
     phase_mode: Literal["phases", "wheelbase-delay"] = Field(
         "phases",
         description=(
@@ -213,10 +213,10 @@ class BumpRoad(StrictModel):
     """A (1 - cos) bump across both tracks, eq. (R4)."""
 
     kind: Literal["bump"] = "bump"
-    height: quantity("m", "H: height of the bump (negative: a dip), eq. (R4)")
-    length: quantity("m", "L: length of the bump along the road, eq. (R4)", gt=0)
+    height: Annotated[float, *quantity("m", "H: height of the bump (negative: a dip), eq. (R4)")]
+    length: Annotated[float, *quantity("m", "L: length of the bump along the road, eq. (R4)", gt=0)]
     vehicle_speed: _Speed
-    start_time: quantity("s", "t_s: time the frontmost wheels reach the bump, eq. (R4)", ge=0)
+    start_time: Annotated[float, *quantity("s", "t_s: time the frontmost wheels reach the bump, eq. (R4)", ge=0)]
 
 
 RoadInput = Annotated[SineRoad | Iso8608Road | BumpRoad, Field(discriminator="kind")]

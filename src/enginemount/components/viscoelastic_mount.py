@@ -35,7 +35,7 @@ mounts follow one another (stride 1).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import numpy as np
 from numba import njit
@@ -57,8 +57,13 @@ MAX_BRANCHES = 8
 class ViscoelasticMountParameters(StrictModel):
     """The Maxwell branches of a viscoelastic mount along its main axis w, eqs (V1)-(V3)."""
 
-    branch_stiffness: vector("N/m", None, "k_i: spring rate of each Maxwell branch, eq. (V1)")
-    branch_damping: vector("N*s/m", None, "c_i: damping of each Maxwell branch (relaxation time c_i / k_i), eq. (V1)")
+    branch_stiffness: Annotated[
+        tuple[float, ...], *vector("N/m", None, "k_i: spring rate of each Maxwell branch, eq. (V1)")
+    ]
+    branch_damping: Annotated[
+        tuple[float, ...],
+        *vector("N*s/m", None, "c_i: damping of each Maxwell branch (relaxation time c_i / k_i), eq. (V1)"),
+    ]
 
     @model_validator(mode="after")
     def _branches(self) -> ViscoelasticMountParameters:

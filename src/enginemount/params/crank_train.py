@@ -8,7 +8,7 @@ z up); angles are in radians (a string such as ``"30 deg"`` is converted).
 from __future__ import annotations
 
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationInfo, field_validator
 
@@ -21,7 +21,7 @@ UNIT_LENGTH_TOLERANCE = 1e-6
 VERTICAL_REFERENCE_MINIMUM = 1e-6
 
 
-def _vector(unit: str, description: str) -> Any:
+def _vector(unit: str, description: str) -> tuple[Any, ...]:
     """A 3-vector field: a list of three numbers (in ``unit``) or quantity strings."""
     return vector(unit, 3, description)
 
@@ -29,35 +29,50 @@ def _vector(unit: str, description: str) -> Any:
 class CylinderParameters(StrictModel):
     """One cylinder of the crank train: where its axis points and where its crank pin is."""
 
-    bank_angle: quantity(
-        "rad",
-        "beta_i: angle of the cylinder axis about the crank axis, from the vehicle +z axis, "
-        "positive by the right-hand rule about crank_axis",
-    )
-    crank_phase: quantity(
-        "rad",
-        "phi_i: angle of this cylinder's crank pin ahead of the crank angle theta, same sense; "
-        "top dead centre when theta + phi_i - beta_i = 0",
-    )
-    axial_position: quantity(
-        "m", "z_i: position of the cylinder (its axis crosses the crank axis there) along crank_axis from crank_origin"
-    )
+    bank_angle: Annotated[
+        float,
+        *quantity(
+            "rad",
+            "beta_i: angle of the cylinder axis about the crank axis, from the vehicle +z axis, "
+            "positive by the right-hand rule about crank_axis",
+        ),
+    ]
+    crank_phase: Annotated[
+        float,
+        *quantity(
+            "rad",
+            "phi_i: angle of this cylinder's crank pin ahead of the crank angle theta, same sense; "
+            "top dead centre when theta + phi_i - beta_i = 0",
+        ),
+    ]
+    axial_position: Annotated[
+        float,
+        *quantity(
+            "m",
+            "z_i: position of the cylinder (its axis crosses the crank axis there) along crank_axis from crank_origin",
+        ),
+    ]
 
 
 class BalanceShaftParameters(StrictModel):
     """A balance shaft: an unbalance turning at 1 or 2 times crank speed, either sense."""
 
     order: Literal[1, 2] = Field(description="k: speed of the shaft as a multiple of crank speed (1 or 2)")
-    unbalance: quantity("kg*m", "U: mass times radius of the shaft's unbalance", ge=0)
-    phase: quantity(
-        "rad",
-        "psi: angle of the unbalance, from the +z reference, at crank angle theta = 0; "
-        "it points along e_r(sense k theta + psi)",
-    )
+    unbalance: Annotated[float, *quantity("kg*m", "U: mass times radius of the shaft's unbalance", ge=0)]
+    phase: Annotated[
+        float,
+        *quantity(
+            "rad",
+            "psi: angle of the unbalance, from the +z reference, at crank angle theta = 0; "
+            "it points along e_r(sense k theta + psi)",
+        ),
+    ]
     sense: Literal[1, -1] = Field(
         description="+1: turns in the same sense as the crank; -1: counter-rotating",
     )
-    axial_position: quantity("m", "z_b: position of the shaft's unbalance along crank_axis from crank_origin")
+    axial_position: Annotated[
+        float, *quantity("m", "z_b: position of the shaft's unbalance along crank_axis from crank_origin")
+    ]
 
 
 class CrankTrainParameters(StrictModel):
@@ -68,26 +83,45 @@ class CrankTrainParameters(StrictModel):
     model).
     """
 
-    crank_radius: quantity("m", "r: crank radius (half the stroke)", gt=0)
-    rod_length: quantity("m", "l: connecting-rod length, pin centre to pin centre (> crank_radius)", gt=0)
-    reciprocating_mass: quantity(
-        "kg", "m_rec: reciprocating mass per cylinder (piston, pin, rings, small-end share of the rod)", ge=0
-    )
-    rotating_mass: quantity(
-        "kg", "m_rot: rotating mass per cylinder at the crank pin (big-end share of the rod, unbalanced throw)", ge=0
-    )
-    counterweight_unbalance: quantity(
-        "kg*m",
-        "U_cw: unbalance (mass times radius) of each throw's counterweight, opposite its crank pin; "
-        "rotating_mass * crank_radius cancels the rotating mass",
-        ge=0,
-    )
-    crank_axis: _vector(
-        "",
-        "a: unit vector of the crank axis in vehicle axes; the crank turns positively about it "
-        "(right-hand rule); along y for a transverse engine",
-    )
-    crank_origin: _vector("m", "c: a point of the crank axis relative to the engine centre of mass, vehicle axes")
+    crank_radius: Annotated[float, *quantity("m", "r: crank radius (half the stroke)", gt=0)]
+    rod_length: Annotated[
+        float, *quantity("m", "l: connecting-rod length, pin centre to pin centre (> crank_radius)", gt=0)
+    ]
+    reciprocating_mass: Annotated[
+        float,
+        *quantity(
+            "kg", "m_rec: reciprocating mass per cylinder (piston, pin, rings, small-end share of the rod)", ge=0
+        ),
+    ]
+    rotating_mass: Annotated[
+        float,
+        *quantity(
+            "kg",
+            "m_rot: rotating mass per cylinder at the crank pin (big-end share of the rod, unbalanced throw)",
+            ge=0,
+        ),
+    ]
+    counterweight_unbalance: Annotated[
+        float,
+        *quantity(
+            "kg*m",
+            "U_cw: unbalance (mass times radius) of each throw's counterweight, opposite its crank pin; "
+            "rotating_mass * crank_radius cancels the rotating mass",
+            ge=0,
+        ),
+    ]
+    crank_axis: Annotated[
+        tuple[float, ...],
+        *_vector(
+            "",
+            "a: unit vector of the crank axis in vehicle axes; the crank turns positively about it "
+            "(right-hand rule); along y for a transverse engine",
+        ),
+    ]
+    crank_origin: Annotated[
+        tuple[float, ...],
+        *_vector("m", "c: a point of the crank axis relative to the engine centre of mass, vehicle axes"),
+    ]
     cylinders: tuple[CylinderParameters, ...] = Field(min_length=1, description="the cylinders (at least one)")
     balance_shafts: tuple[BalanceShaftParameters, ...] = Field(
         default=(), description="balance shafts (none by default)"

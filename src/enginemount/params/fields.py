@@ -1,13 +1,16 @@
 """Field helpers: every parameter is declared with its SI unit and a description.
 
-A field built by :func:`quantity` accepts a number (in the field's SI unit) or a string with a
-unit ("5 mm"), converts it to SI, rejects NaN and infinities, and carries its unit in the JSON
-Schema (``"unit"``) so editors and ``enginemount params`` can show it.
+A field declared ``Annotated[float, *quantity(unit, description)]`` accepts a number (in the
+field's SI unit) or a string with a unit ("5 mm"), converts it to SI, rejects NaN and
+infinities, and carries its unit in the JSON Schema (``"unit"``) so editors and
+``enginemount params`` can show it; ``Annotated[tuple[float, ...], *vector(unit, length)]`` is
+the same for a vector. (:func:`quantity` and :func:`vector` return the metadata, not the type,
+so that the field's type stays visible to a type checker.)
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
 
@@ -46,8 +49,8 @@ def quantity(
     ge: float | None = None,
     lt: float | None = None,
     le: float | None = None,
-) -> Any:
-    """Return an annotated float type for a physical quantity.
+) -> tuple[Any, ...]:
+    """The metadata of a physical quantity's field: ``Annotated[float, *quantity(...)]``.
 
     Parameters
     ----------
@@ -58,12 +61,11 @@ def quantity(
     gt, ge, lt, le
         Bounds on the SI value.
     """
-    return Annotated[
-        float,
+    return (
         _converter(unit),
         WithJsonSchema({**QUANTITY_JSON_SCHEMA, "unit": unit, "description": description}),
         Field(description=description, gt=gt, ge=ge, lt=lt, le=le, json_schema_extra={"unit": unit}),
-    ]
+    )
 
 
 def unit_of(model: type, name: str) -> str:
@@ -75,8 +77,8 @@ def unit_of(model: type, name: str) -> str:
     return ""
 
 
-def vector(unit: str, length: int | None, description: str | None = None) -> Any:
-    """An annotated tuple of floats for a vector quantity.
+def vector(unit: str, length: int | None, description: str | None = None) -> tuple[Any, ...]:
+    """The metadata of a vector quantity's field: ``Annotated[tuple[float, ...], *vector(...)]``.
 
     Accepts a list of numbers (in ``unit``) or quantity strings; ``length`` None accepts any
     non-empty length. The JSON Schema allows numbers and strings and carries the unit.
@@ -100,9 +102,8 @@ def vector(unit: str, length: int | None, description: str | None = None) -> Any
         schema |= {"minItems": length, "maxItems": length}
     if description:
         schema["description"] = description
-    return Annotated[
-        tuple[float, ...],
+    return (
         BeforeValidator(convert),
         WithJsonSchema(schema),
         Field(description=description, json_schema_extra={"unit": unit}),
-    ]
+    )

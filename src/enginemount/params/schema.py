@@ -8,7 +8,7 @@ numbers refer to the source paper as stated in ``docs/model.md`` §6.1.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, TypeAlias
 
 from pydantic import AfterValidator, Field, WithJsonSchema, model_validator
 
@@ -26,32 +26,46 @@ class HydraulicMountParameters(StrictModel):
     ``rubber_damping`` without the fluid.
     """
 
-    rubber_stiffness: quantity("N/m", "k_r: stiffness of the main rubber, eq. (7)", gt=0)
-    rubber_damping: quantity("N*s/m", "c_r: viscous damping of the main rubber, eq. (7)", ge=0)
-    upper_chamber_compliance: quantity(
-        "m^5/N", "C1: volumetric compliance of the upper (pumping) chamber, eq. (1)", gt=0
-    )
-    lower_chamber_compliance: quantity(
-        "m^5/N", "C2: volumetric compliance of the lower chamber (bellows), eq. (2)", gt=0
-    )
-    track_inertia: quantity("kg/m^4", "I_i: fluid inertance of the inertia track, eq. (3)", gt=0)
-    track_resistance: quantity("N*s/m^5", "R_i: laminar flow resistance of the inertia track, eq. (3)", ge=0)
-    track_turbulent_resistance: quantity(
-        "N*s^2/m^8", "R_i': turbulent (quadratic) resistance of the inertia track, eq. (3)", ge=0
-    )
-    decoupler_inertia: quantity("kg/m^4", "I_d: inertance of the decoupler (disk and fluid column), eq. (4)", gt=0)
-    decoupler_resistance: quantity("N*s/m^5", "R_d: laminar flow resistance of the decoupler, eqs (4), (7)", ge=0)
-    decoupler_turbulent_resistance: quantity(
-        "N*s^2/m^8", "R_d': turbulent resistance of the decoupler, eqs (4), (7)", ge=0
-    )
-    pumping_area: quantity("m^2", "A_p: effective pumping area of the main rubber, eqs (1), (7)", gt=0)
-    decoupler_area: quantity("m^2", "A_d: area of the decoupler disk, eqs (6)-(8)", gt=0)
-    stop_resistance: quantity("N*s/m^5", "R0: scale of the flow-stop resistance R_add, eq. (5)", ge=0)
-    stop_position_scale: quantity("m", "X0: decoupler position scale in R_add, eq. (5)", gt=0)
-    stop_flow_scale: quantity("m^3/s", "Q0: decoupler flow scale in R_add, eq. (5)", gt=0)
-    decoupler_gap: quantity("m", "X_d,max: free travel of the decoupler to either stop, eq. (8)", gt=0)
-    area_switch_width: quantity("m", "X1: position width of the area switch A_d,fnc, eq. (8)", gt=0)
-    area_switch_pressure: quantity("Pa", "P0: pressure scale of the area switch A_d,fnc, eq. (8)", gt=0)
+    rubber_stiffness: Annotated[float, *quantity("N/m", "k_r: stiffness of the main rubber, eq. (7)", gt=0)]
+    rubber_damping: Annotated[float, *quantity("N*s/m", "c_r: viscous damping of the main rubber, eq. (7)", ge=0)]
+    upper_chamber_compliance: Annotated[
+        float, *quantity("m^5/N", "C1: volumetric compliance of the upper (pumping) chamber, eq. (1)", gt=0)
+    ]
+    lower_chamber_compliance: Annotated[
+        float, *quantity("m^5/N", "C2: volumetric compliance of the lower chamber (bellows), eq. (2)", gt=0)
+    ]
+    track_inertia: Annotated[float, *quantity("kg/m^4", "I_i: fluid inertance of the inertia track, eq. (3)", gt=0)]
+    track_resistance: Annotated[
+        float, *quantity("N*s/m^5", "R_i: laminar flow resistance of the inertia track, eq. (3)", ge=0)
+    ]
+    track_turbulent_resistance: Annotated[
+        float, *quantity("N*s^2/m^8", "R_i': turbulent (quadratic) resistance of the inertia track, eq. (3)", ge=0)
+    ]
+    decoupler_inertia: Annotated[
+        float, *quantity("kg/m^4", "I_d: inertance of the decoupler (disk and fluid column), eq. (4)", gt=0)
+    ]
+    decoupler_resistance: Annotated[
+        float, *quantity("N*s/m^5", "R_d: laminar flow resistance of the decoupler, eqs (4), (7)", ge=0)
+    ]
+    decoupler_turbulent_resistance: Annotated[
+        float, *quantity("N*s^2/m^8", "R_d': turbulent resistance of the decoupler, eqs (4), (7)", ge=0)
+    ]
+    pumping_area: Annotated[
+        float, *quantity("m^2", "A_p: effective pumping area of the main rubber, eqs (1), (7)", gt=0)
+    ]
+    decoupler_area: Annotated[float, *quantity("m^2", "A_d: area of the decoupler disk, eqs (6)-(8)", gt=0)]
+    stop_resistance: Annotated[
+        float, *quantity("N*s/m^5", "R0: scale of the flow-stop resistance R_add, eq. (5)", ge=0)
+    ]
+    stop_position_scale: Annotated[float, *quantity("m", "X0: decoupler position scale in R_add, eq. (5)", gt=0)]
+    stop_flow_scale: Annotated[float, *quantity("m^3/s", "Q0: decoupler flow scale in R_add, eq. (5)", gt=0)]
+    decoupler_gap: Annotated[
+        float, *quantity("m", "X_d,max: free travel of the decoupler to either stop, eq. (8)", gt=0)
+    ]
+    area_switch_width: Annotated[float, *quantity("m", "X1: position width of the area switch A_d,fnc, eq. (8)", gt=0)]
+    area_switch_pressure: Annotated[
+        float, *quantity("Pa", "P0: pressure scale of the area switch A_d,fnc, eq. (8)", gt=0)
+    ]
     decoupler_mode: Literal["floating", "blocked"] = Field(
         "floating",
         description=(
@@ -78,25 +92,27 @@ class HydraulicGeometry(StrictModel):
     and in ``docs/hydraulic-mount.md``.
     """
 
-    fluid_density: quantity("kg/m^3", "rho: density of the glycol-water fill", gt=0)
-    fluid_viscosity: quantity("Pa*s", "mu: dynamic viscosity of the fill", gt=0)
-    pumping_diameter: quantity("m", "effective diameter of the pumping piston (gives A_p)", gt=0)
-    upper_chamber_compliance: quantity("m^5/N", "C1: upper-chamber volumetric compliance", gt=0)
-    lower_chamber_compliance: quantity("m^5/N", "C2: lower-chamber volumetric compliance", gt=0)
-    track_length: quantity("m", "length of the inertia track", gt=0)
-    track_diameter: quantity("m", "hydraulic diameter of the inertia track", gt=0)
-    track_loss_coefficient: quantity(
-        "", "K_i: sum of the track's turbulent loss coefficients (entry, exit, bends)", ge=0
-    )
-    decoupler_diameter: quantity("m", "diameter of the decoupler disk (gives A_d)", gt=0)
-    decoupler_gap: quantity("m", "X_d,max: free travel of the disk to either stop", gt=0)
-    decoupler_disk_mass: quantity("kg", "mass of the decoupler disk", ge=0)
+    fluid_density: Annotated[float, *quantity("kg/m^3", "rho: density of the glycol-water fill", gt=0)]
+    fluid_viscosity: Annotated[float, *quantity("Pa*s", "mu: dynamic viscosity of the fill", gt=0)]
+    pumping_diameter: Annotated[float, *quantity("m", "effective diameter of the pumping piston (gives A_p)", gt=0)]
+    upper_chamber_compliance: Annotated[float, *quantity("m^5/N", "C1: upper-chamber volumetric compliance", gt=0)]
+    lower_chamber_compliance: Annotated[float, *quantity("m^5/N", "C2: lower-chamber volumetric compliance", gt=0)]
+    track_length: Annotated[float, *quantity("m", "length of the inertia track", gt=0)]
+    track_diameter: Annotated[float, *quantity("m", "hydraulic diameter of the inertia track", gt=0)]
+    track_loss_coefficient: Annotated[
+        float, *quantity("", "K_i: sum of the track's turbulent loss coefficients (entry, exit, bends)", ge=0)
+    ]
+    decoupler_diameter: Annotated[float, *quantity("m", "diameter of the decoupler disk (gives A_d)", gt=0)]
+    decoupler_gap: Annotated[float, *quantity("m", "X_d,max: free travel of the disk to either stop", gt=0)]
+    decoupler_disk_mass: Annotated[float, *quantity("kg", "mass of the decoupler disk", ge=0)]
     decoupler_hole_count: Annotated[int, Field(gt=0, description="number of holes in each cage plate")]
-    decoupler_hole_diameter: quantity("m", "diameter of the holes in the decoupler cage plates", gt=0)
-    decoupler_plate_thickness: quantity("m", "thickness of each of the two cage plates", gt=0)
-    decoupler_loss_coefficient: quantity(
-        "", "K_d: turbulent loss coefficient of the cage holes (both plates together)", ge=0
-    )
+    decoupler_hole_diameter: Annotated[
+        float, *quantity("m", "diameter of the holes in the decoupler cage plates", gt=0)
+    ]
+    decoupler_plate_thickness: Annotated[float, *quantity("m", "thickness of each of the two cage plates", gt=0)]
+    decoupler_loss_coefficient: Annotated[
+        float, *quantity("", "K_d: turbulent loss coefficient of the cage holes (both plates together)", ge=0)
+    ]
 
 
 DERIVED_FROM_GEOMETRY = (
@@ -115,12 +131,17 @@ DERIVED_FROM_GEOMETRY = (
 
 
 # ---------------------------------------------------------------- vectors with units
-def _vector(unit: str, length: int) -> Any:
+def _vector(unit: str, length: int) -> tuple[Any, ...]:
     return vector(unit, length)
 
 
-def _vector_any(unit: str) -> Any:
+def _vector_any(unit: str) -> tuple[Any, ...]:
     return vector(unit, None)
+
+
+#: A row of a 3 x 3 matrix field: three numbers in the unit.
+_UnitRow: TypeAlias = Annotated[tuple[float, ...], *_vector("", 3)]
+_InertiaRow: TypeAlias = Annotated[tuple[float, ...], *_vector("kg*m^2", 3)]
 
 
 def _registered_type(name: str) -> str:
@@ -143,12 +164,14 @@ class EngineMountLayout(StrictModel):
     x forward, y left, z up).
     """
 
-    position: _vector("m", 3) = Field(description="mount point relative to the engine centre of mass, vehicle axes")
-    axes: tuple[_vector("", 3), _vector("", 3), _vector("", 3)] = Field(
+    position: Annotated[tuple[float, ...], *_vector("m", 3)] = Field(
+        description="mount point relative to the engine centre of mass, vehicle axes"
+    )
+    axes: tuple[_UnitRow, _UnitRow, _UnitRow] = Field(
         description="local axes u, v, w of the mount as unit vectors in vehicle axes"
     )
-    rates: _vector("N/m", 3) = Field(description="rubber rates along u, v, w")
-    damping: _vector("N*s/m", 3) = Field(description="rubber damping along u, v, w")
+    rates: Annotated[tuple[float, ...], *_vector("N/m", 3)] = Field(description="rubber rates along u, v, w")
+    damping: Annotated[tuple[float, ...], *_vector("N*s/m", 3)] = Field(description="rubber damping along u, v, w")
     type: MountTypeName = Field(
         description="the mount type along w (a registered type: 'hydraulic', 'rubber', ...); each type's table "
         "holds its parameters"
@@ -183,20 +206,22 @@ class EngineMountLayout(StrictModel):
 class BodyParameters(StrictModel):
     """The sprung mass: bounce, roll and pitch about its centre of mass (paper eq. (11))."""
 
-    sprung_mass: quantity("kg", "M_s: sprung (body) mass", gt=0)
-    roll_inertia: quantity("kg*m^2", "I_sx: roll moment of inertia about the body's x axis", gt=0)
-    pitch_inertia: quantity("kg*m^2", "I_sy: pitch moment of inertia about the body's y axis", gt=0)
+    sprung_mass: Annotated[float, *quantity("kg", "M_s: sprung (body) mass", gt=0)]
+    roll_inertia: Annotated[float, *quantity("kg*m^2", "I_sx: roll moment of inertia about the body's x axis", gt=0)]
+    pitch_inertia: Annotated[float, *quantity("kg*m^2", "I_sy: pitch moment of inertia about the body's y axis", gt=0)]
 
 
 class CornerParameters(StrictModel):
     """One corner: its unsprung mass on the suspension and tire (paper eq. (12))."""
 
-    position: _vector("m", 2) = Field(description="x, y of the wheel centre relative to the body centre of mass")
-    unsprung_mass: quantity("kg", "M_u: unsprung mass of the corner", gt=0)
-    suspension_stiffness: quantity("N/m", "k_s: suspension spring rate at the wheel", gt=0)
-    suspension_damping: quantity("N*s/m", "c_s: suspension damping at the wheel", ge=0)
-    tire_stiffness: quantity("N/m", "k_t: tire vertical stiffness", gt=0)
-    tire_damping: quantity("N*s/m", "c_t: tire vertical damping", ge=0)
+    position: Annotated[tuple[float, ...], *_vector("m", 2)] = Field(
+        description="x, y of the wheel centre relative to the body centre of mass"
+    )
+    unsprung_mass: Annotated[float, *quantity("kg", "M_u: unsprung mass of the corner", gt=0)]
+    suspension_stiffness: Annotated[float, *quantity("N/m", "k_s: suspension spring rate at the wheel", gt=0)]
+    suspension_damping: Annotated[float, *quantity("N*s/m", "c_s: suspension damping at the wheel", ge=0)]
+    tire_stiffness: Annotated[float, *quantity("N/m", "k_t: tire vertical stiffness", gt=0)]
+    tire_damping: Annotated[float, *quantity("N*s/m", "c_t: tire vertical damping", ge=0)]
 
 
 class Corners(StrictModel):
@@ -220,11 +245,13 @@ class Corners(StrictModel):
 class EngineParameters(StrictModel):
     """The engine (powertrain) as a rigid body with 6 DOF (paper eqs (9)-(10))."""
 
-    mass: quantity("kg", "M_e: engine (powertrain) mass", gt=0)
-    inertia: tuple[_vector("kg*m^2", 3), _vector("kg*m^2", 3), _vector("kg*m^2", 3)] = Field(
+    mass: Annotated[float, *quantity("kg", "M_e: engine (powertrain) mass", gt=0)]
+    inertia: tuple[_InertiaRow, _InertiaRow, _InertiaRow] = Field(
         description="inertia tensor about the engine centre of mass in vehicle axes (products of inertia allowed)"
     )
-    position: _vector("m", 3) = Field(description="engine centre of mass relative to the body centre of mass")
+    position: Annotated[tuple[float, ...], *_vector("m", 3)] = Field(
+        description="engine centre of mass relative to the body centre of mass"
+    )
     crank_train: CrankTrainParameters = Field(description="slider-crank mechanism and balancing masses")
 
     @model_validator(mode="after")
@@ -259,10 +286,14 @@ class CalibrationRecord(StrictModel):
 
     command: str = Field(description="the command that produced the set")
     base: str = Field(description="the set the fit started from")
-    target_frequencies: _vector_any("rad/s") = Field(description="target undamped engine-mode frequencies")
-    fitted_frequencies: _vector_any("rad/s") = Field(description="frequencies the fitted set gives")
-    residual: quantity("", "largest relative error of the fitted frequencies", ge=0)
-    regularisation: quantity("", "weight pulling the log-rates toward the base rates", ge=0)
+    target_frequencies: Annotated[tuple[float, ...], *_vector_any("rad/s")] = Field(
+        description="target undamped engine-mode frequencies"
+    )
+    fitted_frequencies: Annotated[tuple[float, ...], *_vector_any("rad/s")] = Field(
+        description="frequencies the fitted set gives"
+    )
+    residual: Annotated[float, *quantity("", "largest relative error of the fitted frequencies", ge=0)]
+    regularisation: Annotated[float, *quantity("", "weight pulling the log-rates toward the base rates", ge=0)]
     package_version: str = Field(description="enginemount version that ran the fit")
 
 
@@ -271,10 +302,10 @@ class VehicleParameters(StrictModel):
 
     name: str = Field(description="name of the set")
     description: str = Field(description="what the set is and where it comes from")
-    gravity: quantity("m/s^2", "g: gravitational acceleration", gt=0)
-    static_deflection_limit: quantity(
-        "m", "largest static mount deflection along any mount axis before a warning", gt=0
-    )
+    gravity: Annotated[float, *quantity("m/s^2", "g: gravitational acceleration", gt=0)]
+    static_deflection_limit: Annotated[
+        float, *quantity("m", "largest static mount deflection along any mount axis before a warning", gt=0)
+    ]
     body: BodyParameters
     corners: Corners
     engine: EngineParameters
@@ -333,7 +364,7 @@ class MountIdentificationRecord(StrictModel):
         description="per fitted parameter, its standard error relative to its value (from the fit's Jacobian)"
     )
     unidentifiable: list[str] = Field(description="fitted parameters the data cannot tell apart or determine")
-    rms_residual: quantity("", "root-mean-square weighted residual of the fit", ge=0)
+    rms_residual: Annotated[float, *quantity("", "root-mean-square weighted residual of the fit", ge=0)]
     package_version: str = Field(description="enginemount version that ran the fit")
 
 
