@@ -9,7 +9,7 @@ stiffness is K* = F1 / X1; the tool reports |K*| and the loss angle arg K* in de
 Starts
 ------
 By default every point starts from rest: all fluid states zero (the static state; the static
-preload is ignored, model-notes section 3). The decoupler mount can be bistable at small
+preload is ignored, docs/model.md §6.2). The decoupler mount can be bistable at small
 amplitude: nothing pulls the disk back to the middle of its gap, so the periodic response
 depends on history. With ``branches=True`` each point is also started with the decoupler
 held against either stop (X_d = +X_d,max and -X_d,max, the other states zero), and each
@@ -25,14 +25,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
 
 from enginemount import __version__
-from enginemount.analyses.inputs import distinct_positive, worker_count
+from enginemount.analyses import methods, sweeps
+from enginemount.analyses.inputs import distinct_positive
+from enginemount.analyses.methods import SteadyStateRun
+from enginemount.analyses.points import Key, PointRecord
 from enginemount.components import hydraulic_mount as hem
 from enginemount.components import rubber_mount
 from enginemount.errors import InputError
@@ -43,7 +45,6 @@ from enginemount.solvers.periodic import (
     NOT_CONVERGED,
     PeriodicResponse,
     SteadyStateSettings,
-    run_steady_state,
 )
 
 #: Two periodic responses whose K* differ by less than this (relative) are the same branch.
@@ -53,7 +54,7 @@ STARTS = ("rest", "upper_stop", "lower_stop", "sweep_up", "sweep_down")
 
 @dataclass(frozen=True)
 class PointResult:
-    """One steady-state run of the rig."""
+    """One steady-state run of the rig, with its whole response (:func:`_run_point`)."""
 
     amplitude: float
     frequency: float
@@ -75,6 +76,61 @@ def _initial_state(mount: HydraulicMountParameters, start: str) -> np.ndarray:
     return state
 
 
+@dataclass(frozen=True)
+class RigProblem:
+    """Rig points of one or more mounts, for the sweep machinery (:mod:`enginemount.analyses.sweeps`).
+
+    A point is ``(mount, start, amplitude, frequency)``: the index of the mount, the start
+    (:data:`STARTS`; a sweep's first point and a point after a failed one start from rest),
+    A [m] and f [Hz]. A record's harmonics are the first harmonics of displacement and force
+    (shape (2, 1)); it is ok when the run converged and K* = F1 / X1 is finite.
+    """
+
+    mounts: tuple[HydraulicMountParameters, ...]
+    packed: tuple[np.ndarray, ...]
+    settings: SteadyStateSettings
+
+    @classmethod
+    def of(cls, mounts: Sequence[HydraulicMountParameters], settings: SteadyStateSettings) -> RigProblem:
+        return cls(tuple(mounts), tuple(hem.pack(m) for m in mounts), settings)
+
+    def steady_state_run(self, point: Key) -> SteadyStateRun:
+        m, start, amplitude, frequency = int(point[0]), str(point[1]), float(point[2]), float(point[3])  # type: ignore[call-overload, arg-type]
+        mount = self.mounts[m]
+        omega = 2.0 * math.pi * frequency
+        return SteadyStateRun(
+            rig.rhs, rig.jac, rig.output, rig.pack(self.packed[m], amplitude, frequency),
+            _initial_state(mount, "rest" if start.startswith("sweep") else start), 1.0 / frequency,
+            len(rig.OUTPUT_NAMES), hem.state_scales(mount, amplitude, amplitude * omega), self.settings,
+        )  # fmt: skip
+
+    def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
+        if response.status == 0:
+            harmonics = response.harmonics(1)
+            stiffness = complex(harmonics[1, 0] / harmonics[0, 0])
+        else:
+            harmonics = np.full((len(rig.OUTPUT_NAMES), 1), complex(np.nan, np.nan))
+            stiffness = complex(np.nan, np.nan)
+        ok = response.status == 0 and response.converged and bool(np.isfinite(stiffness))
+        if ok:
+            message = ""
+        elif response.status in (0, NOT_CONVERGED):
+            message = (
+                f"no periodic steady state (of up to {MAX_MULTIPLE} forcing periods) after "
+                f"{response.periods} periods; last change between periods {response.change:.2g}"
+            )
+        else:
+            message = response.message
+        return PointRecord(ok, message, response.periods, response.period_multiple, response.steps, harmonics)
+
+
+def _stiffness(record: PointRecord) -> complex:
+    """K* [N/m] of an ok record; NaN otherwise."""
+    if not record.ok or record.harmonics is None:
+        return complex(np.nan, np.nan)
+    return complex(record.harmonics[1, 0] / record.harmonics[0, 0])
+
+
 def _run_point(
     mount: HydraulicMountParameters,
     packed: np.ndarray,
@@ -84,18 +140,10 @@ def _run_point(
     initial: np.ndarray,
     settings: SteadyStateSettings,
 ) -> PointResult:
-    omega = 2.0 * math.pi * frequency
-    response = run_steady_state(
-        rig.rhs,
-        rig.jac,
-        rig.output,
-        rig.pack(packed, amplitude, frequency),
-        initial,
-        1.0 / frequency,
-        len(rig.OUTPUT_NAMES),
-        hem.state_scales(mount, amplitude, amplitude * omega),
-        settings,
-    )
+    """One run of the rig from ``initial``, with its whole response (for inspecting a point)."""
+    problem = RigProblem((mount,), (packed,), settings)
+    point = (0, start, amplitude, frequency)
+    response = problem.steady_state_run(point).run(initial)
     first = response.harmonics(1)[:, 0]
     stiffness = complex(first[1] / first[0]) if response.status == 0 else complex(np.nan, np.nan)
     return PointResult(amplitude, frequency, start, stiffness, response)
@@ -107,34 +155,28 @@ def rig_stiffness(
     *,
     settings: SteadyStateSettings | None = None,
     workers: int | None = None,
+    executor: sweeps.Executor | None = None,
 ) -> np.ndarray:
     """Complex K* [N/m] of each mount at each (amplitude [m], frequency [Hz]) point.
 
     Each run starts from rest, as :func:`~enginemount.analyses.dynamic_stiffness.dynamic_stiffness`
     does by default, and gives the same number; only the requested points are run (not the
-    full amplitude x frequency grid), all mounts and points in one pool of threads. A failed
-    run is NaN.
+    full amplitude x frequency grid; a point given twice is run once), all mounts and points
+    through one executor (default: a pool of ``workers`` threads). A failed run is NaN.
 
     Returns
     -------
     numpy.ndarray
         Shape (len(mounts), len(points)), complex.
     """
-    settings = settings or SteadyStateSettings()
-    packed = [hem.pack(m) for m in mounts]
-    tasks = [(m, p) for m in range(len(mounts)) for p in range(len(points))]
-
-    def run(task: tuple[int, int]) -> complex:
-        m, p = task
-        amplitude, frequency = points[p]
-        mount = mounts[m]
-        result = _run_point(mount, packed[m], amplitude, frequency, "rest", _initial_state(mount, "rest"), settings)
-        return result.stiffness if result.ok else complex(np.nan, np.nan)
-
+    problem = RigProblem.of(mounts, settings or SteadyStateSettings())
+    keys = [[(m, "rest", float(a), float(f)) for a, f in points] for m in range(len(mounts))]
+    unique = list(dict.fromkeys(key for row in keys for key in row))
+    results = sweeps.run(methods.TIME, problem, [unique], executor=executor, workers=workers)
     out = np.empty((len(mounts), len(points)), dtype=complex)
-    with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
-        for (m, p), value in zip(tasks, pool.map(run, tasks), strict=True):
-            out[m, p] = value
+    for m, row in enumerate(keys):
+        for p, key in enumerate(row):
+            out[m, p] = _stiffness(results[key])
     return out
 
 
@@ -157,6 +199,7 @@ def dynamic_stiffness(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     mount_name: str = "mount",
+    executor: sweeps.Executor | None = None,
 ) -> xr.Dataset:
     """Dynamic stiffness |K*| and loss angle of a hydraulic mount on a displacement rig.
 
@@ -174,12 +217,16 @@ def dynamic_stiffness(
     settings
         Integrator and steady-state settings (defaults: :class:`SteadyStateSettings`).
     workers
-        Threads running points in parallel (compiled code releases the GIL); default: all
-        cores.
+        Threads running points in parallel when no ``executor`` is given (compiled code
+        releases the GIL); default: all cores.
     progress
-        Called as ``progress(done, total)`` after each finished run.
+        Called as ``progress(done, total)`` before the first run and after each finished
+        point (a sweep up or down counts when it has finished all its points).
     mount_name
         Name stored in the result's attributes.
+    executor
+        Runs the points, and each sweep as one task (anything with ``submit``:
+        :mod:`enginemount.analyses.sweeps`); it is left running.
 
     Returns
     -------
@@ -194,51 +241,34 @@ def dynamic_stiffness(
     """
     a, f = _check_inputs(amplitudes, frequencies)
     settings = settings or SteadyStateSettings()
-    packed = hem.pack(mount)
+    problem = RigProblem.of([mount], settings)
     independent = ("rest", "upper_stop", "lower_stop") if branches else ("rest",)
-    tasks: list[tuple[str, float, np.ndarray]] = []  # (start, amplitude, frequencies)
-    for amplitude in a:
+    starts = [*independent, "sweep_up", "sweep_down"] if branches else list(independent)
+    runs: list[list[Key]] = []  # one point per independent start, one branch per sweep
+    for amplitude in a.tolist():
         for start in independent:
-            tasks.extend((start, amplitude, np.array([fr])) for fr in f)
+            runs.extend([(0, start, amplitude, fr)] for fr in f.tolist())
         if branches:
-            tasks.append(("sweep_up", amplitude, np.sort(f)))
-            tasks.append(("sweep_down", amplitude, np.sort(f)[::-1]))
-    total = sum(len(t[2]) for t in tasks)
-    done = 0
-
-    def run_task(task: tuple[str, float, np.ndarray]) -> list[PointResult]:
-        start, amplitude, freqs = task
-        state = _initial_state(mount, "rest" if start.startswith("sweep") else start)
-        results = []
-        for frequency in freqs:
-            result = _run_point(mount, packed, amplitude, float(frequency), start, state, settings)
-            results.append(result)
-            if start.startswith("sweep"):
-                state = result.response.final_state if result.ok else _initial_state(mount, "rest")
-        return results
-
-    results: list[PointResult] = []
-    with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
-        for chunk in pool.map(run_task, tasks):
-            results.extend(chunk)
-            done += len(chunk)
-            if progress is not None:
-                progress(done, total)
-    return _assemble(mount, mount_name, a, f, results, branches, settings)
+            runs.append([(0, "sweep_up", amplitude, fr) for fr in np.sort(f).tolist()])
+            runs.append([(0, "sweep_down", amplitude, fr) for fr in np.sort(f)[::-1].tolist()])
+    records = sweeps.run(methods.CONTINUED_TIME, problem, runs, executor=executor, workers=workers, progress=progress)
+    return _assemble(mount, mount_name, a, f, starts, records, branches, settings)
 
 
-def _distinct(points: list[PointResult]) -> list[tuple[complex, list[str], PointResult]]:
-    groups: list[tuple[complex, list[str], PointResult]] = []
-    for point in points:
-        if not point.ok:
+def _distinct(points: list[tuple[str, PointRecord]]) -> list[tuple[complex, list[str], PointRecord]]:
+    """The distinct responses among the (start, record) of one point, softest first."""
+    groups: list[tuple[complex, list[str], PointRecord]] = []
+    for start, record in points:
+        if not record.ok:
             continue
-        for stiffness, starts, _ in groups:
-            if abs(point.stiffness - stiffness) <= DISTINCT * max(abs(stiffness), abs(point.stiffness)):
-                if point.start not in starts:
-                    starts.append(point.start)
+        stiffness = _stiffness(record)
+        for known, starts, _ in groups:
+            if abs(stiffness - known) <= DISTINCT * max(abs(known), abs(stiffness)):
+                if start not in starts:
+                    starts.append(start)
                 break
         else:
-            groups.append((point.stiffness, [point.start], point))
+            groups.append((stiffness, [start], record))
     groups.sort(key=lambda g: abs(g[0]))
     return groups
 
@@ -248,13 +278,16 @@ def _assemble(
     mount_name: str,
     a: np.ndarray,
     f: np.ndarray,
-    results: list[PointResult],
+    starts: Sequence[str],
+    records: dict[Key, PointRecord],
     branches: bool,
     settings: SteadyStateSettings,
 ) -> xr.Dataset:
-    by_point: dict[tuple[float, float], list[PointResult]] = {}
-    for r in results:
-        by_point.setdefault((r.amplitude, r.frequency), []).append(r)
+    by_point = {
+        (amplitude, frequency): [(start, records[(0, start, amplitude, frequency)]) for start in starts]
+        for amplitude in a.tolist()
+        for frequency in f.tolist()
+    }
     grouped = {key: _distinct(points) for key, points in by_point.items()}
     n_branch = max([len(g) for g in grouped.values()] + [1])
     shape = (a.size, f.size, n_branch)
@@ -264,27 +297,19 @@ def _assemble(
     converged = np.zeros(shape, dtype=bool)
     found = np.full(shape, "", dtype=object)
     failures: list[str] = []
-    for i, amplitude in enumerate(a):
-        for j, frequency in enumerate(f):
-            points = by_point[(amplitude, frequency)]
-            for point in points:
-                if not point.ok:
-                    r = point.response
-                    reason = (
-                        f"no periodic steady state (of up to {MAX_MULTIPLE} forcing periods) after "
-                        f"{r.periods} periods; last change between periods {r.change:.2g}"
-                        if r.status in (0, NOT_CONVERGED)
-                        else r.message
-                    )
+    for i, amplitude in enumerate(a.tolist()):
+        for j, frequency in enumerate(f.tolist()):
+            for start, record in by_point[(amplitude, frequency)]:
+                if not record.ok:
                     failures.append(
-                        f"amplitude {amplitude:g} m, frequency {frequency:g} Hz, start {point.start}: {reason}"
+                        f"amplitude {amplitude:g} m, frequency {frequency:g} Hz, start {start}: {record.message}"
                     )
-            for b, (stiffness, starts, point) in enumerate(grouped[(amplitude, frequency)]):
+            for b, (stiffness, found_from, record) in enumerate(grouped[(amplitude, frequency)]):
                 k[i, j, b] = stiffness
-                periods[i, j, b] = point.response.periods
-                multiple[i, j, b] = point.response.period_multiple
-                converged[i, j, b] = point.response.converged
-                found[i, j, b] = "+".join(s for s in STARTS if s in starts)
+                periods[i, j, b] = record.periods
+                multiple[i, j, b] = record.period_multiple
+                converged[i, j, b] = record.ok
+                found[i, j, b] = "+".join(s for s in STARTS if s in found_from)
     rubber = rubber_mount.dynamic_stiffness(mount.rubber_stiffness, mount.rubber_damping, f)
     coords = {
         "amplitude": ("amplitude", a, {"units": "m", "long_name": "displacement amplitude"}),
