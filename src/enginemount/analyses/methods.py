@@ -123,9 +123,14 @@ class Method(Protocol):
         Whether a task is a whole branch, in order (True), or one point.
     """
 
-    name: str
-    parallel: bool
-    sequential: bool
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def parallel(self) -> bool: ...
+
+    @property
+    def sequential(self) -> bool: ...
 
     def solve(self, problem: Any, points: Sequence[Key]) -> Iterator[PointRecord]:
         """One record per point, in the order of ``points``. A point that fails is a record

@@ -24,7 +24,6 @@ it down.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Protocol
@@ -108,10 +107,22 @@ def run(
         for point, record in zip(points, method.solve(problem, points), strict=True):
             take([point], [record])
         return results
-    own = executor is None
-    pool = ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) if own else executor
-    with pool if own else contextlib.nullcontext():  # type: ignore[attr-defined]
-        futures = [pool.submit(solve_task, method, problem, task) for task in tasks]
-        for task, future in zip(tasks, futures, strict=True):
-            take(task, future.result())
+    if executor is None:
+        with ThreadPoolExecutor(max_workers=worker_count(workers, len(tasks))) as pool:
+            _take_all(pool, method, problem, tasks, take)
+    else:
+        _take_all(executor, method, problem, tasks, take)
     return results
+
+
+def _take_all(
+    executor: Executor,
+    method: Method,
+    problem: Any,
+    tasks: Sequence[Sequence[Key]],
+    take: Callable[[Sequence[Key], Sequence[PointRecord]], None],
+) -> None:
+    """Submit every task, then take the results in the order submitted."""
+    futures = [executor.submit(solve_task, method, problem, task) for task in tasks]
+    for task, future in zip(tasks, futures, strict=True):
+        take(task, future.result())
