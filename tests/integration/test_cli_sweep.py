@@ -15,10 +15,11 @@ import pytest
 import xarray as xr
 from click.testing import CliRunner
 
-from enginemount.analyses.findings import ENGINE_MOTION, decide
+from enginemount.analyses.findings import ENGINE_MOTION
 from enginemount.cli import main
 
 CSV_COLUMNS = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit"]
+ENGINE_DOFS = ("engine_x", "engine_y", "engine_z", "engine_rx", "engine_ry", "engine_rz")
 
 
 def _run(*args: str) -> tuple[int, str, str]:
@@ -147,7 +148,9 @@ def _crossover_by_hand(f: np.ndarray, amp: dict[tuple[str, str], np.ndarray], to
 
 def test_reproduce_writes_the_study(tmp_path: Path) -> None:
     out = tmp_path / "study"
-    code, stdout, stderr = _run("reproduce", "--out", str(out), "--points", "8")
+    # 10 points: finding 1 is met there (every engine motion's R < 1, engine_x's the closest at
+    # 0.98), so a rule applied the wrong way round shows as a wrong verdict below
+    code, stdout, stderr = _run("reproduce", "--out", str(out), "--points", "10")
     assert code == 0, stderr
     for name in ("report.html", "sweep.nc", "sweep.csv", "fig05_engine_z.png", "fig10_transmitted_force_z.png",
                  "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv"):  # fmt: skip
@@ -157,19 +160,47 @@ def test_reproduce_writes_the_study(tmp_path: Path) -> None:
     assert "src='http" not in report and 'src="http' not in report  # opens offline
     assert "Table 1" in report and "paper [rad/s]" in report
     assert "mounts.right.hydraulic.track_inertia" in report  # the full parameter set
-    # the verdicts in the report are those of the computed sweep
     sweep = xr.open_dataset(out / "sweep.nc")
     import re
 
+    # the engine-mode band, by hand from modes_hydraulic.csv: the six lowest undamped modes with
+    # more than half their kinetic energy in the engine DOFs
     band = re.search(r"Engine-mode band: ([0-9.]+)-([0-9.]+) Hz", report)
     assert band
-    for finding in decide(sweep, (float(band.group(1)), float(band.group(2)))):
-        verdict = "not decided" if finding.met is None else ("met" if finding.met else "not met")
-        css = "met" if finding.met else "notmet"
-        cell = f"<td>{finding.number}</td><td class='l'>{finding.statement}</td><td class='{css}'>{verdict}</td>"
-        assert cell in report
-    # --- the sweep read fully, checked against sweep.csv / sweep.nc read back, by hand
+    with (out / "modes_hydraulic.csv").open() as handle:
+        engine_hz = sorted(
+            float(r["frequency_hz"])
+            for r in csv.DictReader(handle)
+            if r["kind"] == "undamped" and sum(float(r[f"ke_{d}"]) for d in ENGINE_DOFS) > 50.0
+        )[:6]
+    assert len(engine_hz) == 6
+    assert (float(band.group(1)), float(band.group(2))) == (
+        pytest.approx(engine_hz[0], abs=5e-3),
+        pytest.approx(engine_hz[-1], abs=5e-3),
+    )
+    # the three verdicts, recomputed from sweep.csv by the rules of docs/full-vehicle.md (not by
+    # findings.decide): R = mean hydraulic / mean rubber amplitude over a region
     f, amp = _by_hand(out / "sweep.csv")
+    low, high = f <= engine_hz[-1], f >= 1.5 * engine_hz[-1]
+    assert low.any() and high.any()
+
+    def region_ratio(q: str, region: np.ndarray) -> float:
+        return amp[("hydraulic", q)][region].mean() / amp[("rubber", q)][region].mean()
+
+    expected = {
+        1: all(region_ratio(q, low) < 1 for q in ENGINE_MOTION),
+        2: all(abs(region_ratio(q, high) - 1) <= 0.1 for q in ENGINE_MOTION),
+        3: region_ratio("transmitted_force_z", high) > 1,
+    }
+    for number, met in expected.items():
+        verdict = report.split(f"<tr><td>{number}</td><td class='l'>")[1].split("</td>")[1]  # after the statement
+        assert verdict == ("<td class='met'>met" if met else "<td class='notmet'>not met"), (number, verdict)
+    recorded = json.loads((out / "findings.json").read_text())["findings"]
+    assert [x["met"] for x in recorded] == list(expected.values())
+    for x, region, names in ((recorded[0], low, ENGINE_MOTION), (recorded[1], high, ENGINE_MOTION),
+                             (recorded[2], high, ("transmitted_force_z",))):  # fmt: skip
+        assert x["ratios"] == {q: pytest.approx(region_ratio(q, region), rel=1e-12) for q in names}
+    # --- the sweep read fully, checked against sweep.csv / sweep.nc read back, by hand
     assert f.max() == pytest.approx(30.0)  # the sweep reaches 30 Hz
     np.testing.assert_allclose(f, sweep["frequency"].values, rtol=1e-15)
     record = json.loads((out / "findings.json").read_text())

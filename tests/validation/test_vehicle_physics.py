@@ -131,10 +131,91 @@ def test_engine_modes_match_table_1() -> None:
     assert len({m.dominant for m in engine}) == 6
 
 
-def test_kinetic_energy_shares_sum_to_one() -> None:
-    model = vm.build_model(load_vehicle().model, "hydraulic")
+def test_kinetic_energy_shares_of_two_masses_by_hand() -> None:
+    """Shares phi_j (M phi)_j / phi^T M phi against a 2-DOF chain solved by hand.
+
+    Masses 2 and 1 kg, springs 300 (ground to mass 1) and 100 N/m (mass 1 to mass 2):
+    m1 m2 w^4 - (m1 k2 + m2 (k1 + k2)) w^2 + k1 k2 = 0 gives w^2 = 150 -+ 50 sqrt(3); the shape
+    is (1, r) with r = (k1 + k2 - m1 w^2) / k2 = 1 +- sqrt(3), so the shares are
+    (m1, m2 r^2) / (m1 + m2 r^2) = (3 -+ sqrt(3)) / 6 for mass 1. A coupled mass matrix (as with
+    products of inertia) gives a negative share: M = [[2, 0.5], [0.5, 1]], phi = (1, -0.2):
+    M phi = (1.9, 0.3), phi^T M phi = 1.84, shares (1.9, -0.06) / 1.84. Tolerance: roundoff.
+    """
+    from enginemount.solvers.modal import kinetic_energy_fractions, undamped_modes
+
+    m1, m2, k1, k2 = 2.0, 1.0, 300.0, 100.0
+    mass = np.diag([m1, m2])
+    stiffness = np.array([[k1 + k2, -k2], [-k2, k2]])
+    omega, shapes = undamped_modes(mass, stiffness)
+    root3 = np.sqrt(3.0)
+    np.testing.assert_allclose(omega**2, [150 - 50 * root3, 150 + 50 * root3], rtol=1e-12)
+    for k, sign in enumerate((1.0, -1.0)):
+        r = 1 + sign * root3
+        assert shapes[1, k] / shapes[0, k] == pytest.approx(r, rel=1e-12)
+        share = (3 - sign * root3) / 6
+        np.testing.assert_allclose(kinetic_energy_fractions(mass, shapes[:, k]), [share, 1 - share], rtol=1e-12)
+    coupled = np.array([[2.0, 0.5], [0.5, 1.0]])
+    shape = np.array([1.0, -0.2])
+    np.testing.assert_allclose(kinetic_energy_fractions(coupled, shape), [1.9 / 1.84, -0.06 / 1.84], rtol=1e-12)
+    # a complex shape (a damped mode's) has the same shares whatever its phase and size
+    np.testing.assert_allclose(
+        kinetic_energy_fractions(coupled, (3 - 4j) * shape), [1.9 / 1.84, -0.06 / 1.84], rtol=1e-12
+    )
+
+
+@pytest.mark.parametrize("mounts", ["hydraulic", "rubber"])
+def test_kinetic_energy_shares_are_those_of_each_modes_own_shape(mounts: str) -> None:
+    """Every mode's shares are phi_j (M phi)_j / phi^H M phi of the shape that belongs to its
+    reported frequency, found here independently as the null vector (smallest singular vector)
+    of K - w^2 M (undamped; hydraulic mounts at their low-frequency rate) or, for the complex
+    modes of the linear rubber model, of lambda^2 M + lambda C + K with lambda rebuilt from the
+    reported frequency and damping ratio. A share list given to the wrong mode, in the wrong
+    DOF order or from the wrong matrix fails. Tolerance 1e-9: the null vector's error is
+    roundoff over the relative gap to the next mode (the closest pair of frequencies is 2e-4
+    apart; the largest difference measured is 7e-13)."""
+    model = vm.build_model(load_vehicle().model, mounts)
+    mass = model.mass
+    stiffness = model.stiffness_with_axial_rates()
+    checked = 0
     for mode in modal.all_modes(model):
-        assert mode.energy.sum() == pytest.approx(1.0, abs=1e-9)
+        if mode.kind == "undamped":
+            matrix = stiffness - mode.frequency**2 * mass
+        elif mounts == "rubber":
+            z = mode.damping_ratio
+            lam = mode.frequency * complex(-z, np.sqrt(1 - z * z))
+            matrix = lam**2 * mass + lam * model.damping + model.stiffness
+        else:
+            continue
+        shape = scipy.linalg.svd(matrix)[2][-1].conj()
+        weighted = np.conj(shape) * (mass @ shape)
+        np.testing.assert_allclose(mode.energy, weighted.real / weighted.sum().real, rtol=0, atol=1e-9)
+        assert mode.dominant == vm.DOF_NAMES[int(np.argmax(mode.energy))]
+        checked += 1
+    assert checked == (13 if mounts == "hydraulic" else 26)
+
+
+def test_kinetic_energy_shares_follow_the_symmetry_of_a_symmetric_vehicle() -> None:
+    """On a vehicle symmetric about its x-z plane every mode is symmetric (engine x, z, ry,
+    body z, ry) or antisymmetric (engine y, rx, rz, body rx): its shares in the other group are
+    zero (roundoff, 1e-10), left and right wheels hold equal shares, and the six engine-dominant
+    modes are three of each, dominated by a DOF of their own group."""
+    symmetric = ("engine_x", "engine_z", "engine_ry", "body_z", "body_ry")
+    antisymmetric = ("engine_y", "engine_rx", "engine_rz", "body_rx")
+    index = {name: k for k, name in enumerate(vm.DOF_NAMES)}
+    modes = modal.undamped(vm.build_model(_symmetric_vehicle(), "hydraulic"))
+    for mode in modes:
+        e = mode.energy
+        sym = sum(abs(e[index[n]]) for n in symmetric)
+        anti = sum(abs(e[index[n]]) for n in antisymmetric)
+        assert min(sym, anti) < 1e-10, (mode.number, sym, anti)
+        assert e[index["wheel_fl"]] == pytest.approx(e[index["wheel_fr"]], abs=1e-10)
+        assert e[index["wheel_rl"]] == pytest.approx(e[index["wheel_rr"]], abs=1e-10)
+    engine = modal.engine_modes(modes)
+    groups = sorted("s" if m.dominant in symmetric else "a" for m in engine)
+    assert groups == ["a", "a", "a", "s", "s", "s"]
+    for m in engine:
+        own = symmetric if m.dominant in symmetric else antisymmetric
+        assert sum(m.energy[index[n]] for n in own) > 0.5
 
 
 def test_calibration_reruns_to_the_shipped_rates() -> None:
