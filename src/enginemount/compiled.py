@@ -64,7 +64,7 @@ _NAME_STAMP = 16
 def source_stamp(root: str | os.PathLike[str]) -> str:
     """SHA-256 of every ``.py`` file under ``root``: relative POSIX names and contents, sorted."""
     root_path = Path(root)
-    files = []
+    files: list[Path] = []
     for directory, subdirectories, names in os.walk(root_path):
         subdirectories[:] = [d for d in subdirectories if d != "__pycache__"]
         files.extend(Path(directory, name) for name in names if name.endswith(".py"))
@@ -119,7 +119,8 @@ class PackageCacheLocator(caching._CacheLocator):
     def candidate_paths(cls, py_file: str) -> list[str]:
         """Cache directories in order of preference (numba's own order)."""
         subpath = cls.get_suitable_cache_subpath(py_file)
-        paths = [os.path.join(config.CACHE_DIR, subpath)] if config.CACHE_DIR else []
+        cache_dir = config.CACHE_DIR  # type: ignore[attr-defined]  # set at import from NUMBA_CACHE_DIR
+        paths = [os.path.join(cache_dir, subpath)] if cache_dir else []
         paths.append(os.path.join(os.path.dirname(py_file), "__pycache__"))
         paths.append(os.path.join(AppDirs(appname="numba", appauthor=False).user_cache_dir, subpath))
         return paths
@@ -154,7 +155,7 @@ class PackageCacheLocator(caching._CacheLocator):
 
 
 def _install() -> None:
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # _CacheImpl in older numba
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # type: ignore[attr-defined]  # older numba
     classes = impl._locator_classes
     if PackageCacheLocator not in classes:
         classes.insert(0, PackageCacheLocator)
@@ -177,9 +178,9 @@ def _stack_pointer(typingctx, size):
 
 
 @njit(cache=True, inline="always")
-def stack_array(size):  # type: ignore[no-untyped-def]
+def stack_array(size):
     """A float64 array of ``size`` elements on the stack; ``size`` must be a compile-time constant."""
-    return carray(_stack_pointer(size), size)
+    return carray(_stack_pointer(size), size)  # type: ignore[call-arg]  # numba passes typingctx itself
 
 
 #: Offsets and counts are masked with this (a no-op for any real size) so that the compiler
@@ -190,6 +191,6 @@ _NON_NEGATIVE = (1 << 40) - 1
 
 
 @njit(cache=True, inline="always")
-def non_negative(k):  # type: ignore[no-untyped-def]
+def non_negative(k):
     """``k`` (an offset or count, known to be >= 0) in a form the compiler can prove >= 0."""
     return k & _NON_NEGATIVE

@@ -19,8 +19,7 @@ from enginemount.errors import InputError
 def _registry() -> Any:
     import pint
 
-    registry = pint.UnitRegistry()
-    return registry
+    return pint.UnitRegistry()
 
 
 def to_si(value: Any, unit: str, what: str = "value") -> float:

@@ -187,7 +187,7 @@ def crossover(sweep: xr.Dataset, tolerance: float, quantities: tuple[str, ...] =
     distance = np.where(np.isfinite(ratios), np.abs(ratios - 1.0), np.inf)
     bad = distance > tolerance
 
-    def lowest(disagrees: np.ndarray) -> float | None:
+    def lowest(disagrees: np.ndarray | np.bool_) -> float | None:
         if not disagrees.any():
             return float(f[0])
         last = int(np.flatnonzero(disagrees)[-1])

@@ -31,6 +31,7 @@ from enginemount.analyses.time_response import simulate
 from enginemount.components.road import SineRoad
 from enginemount.model.vehicle import build_model
 from enginemount.params.loading import ParameterSet
+from enginemount.params.schema import VehicleParameters
 from enginemount.results.store import PointStore, settings_record
 
 ENGINE_SPEED_RPM = 3000.0
@@ -67,7 +68,8 @@ def run(
 ) -> Study:
     """Compute the study (the caller writes the files)."""
     vehicle = parameters.model
-    found = {kind: modal.all_modes(build_model(vehicle, kind)) for kind in ("hydraulic", "rubber")}  # type: ignore[arg-type]
+    assert isinstance(vehicle, VehicleParameters)  # a vehicle set (load_vehicle)
+    found = {kind: modal.all_modes(build_model(vehicle, kind)) for kind in ("hydraulic", "rubber")}
     engine = modal.engine_modes([m for m in found["hydraulic"] if m.kind == "undamped"])
     band = (engine[0].frequency / (2 * math.pi), engine[-1].frequency / (2 * math.pi))
     frequencies = np.geomspace(freq_min, freq_max, points)
@@ -77,10 +79,10 @@ def run(
     }  # fmt: skip
     store = PointStore(folder, config, resume)
     sweep = road_sweep(
-        vehicle, frequencies, amplitude=ROAD_AMPLITUDE, method="time", workers=workers, store=store,  # type: ignore[arg-type]
+        vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="time", workers=workers, store=store,
         progress=progress, parameters_json=parameters.to_json(),
     )  # fmt: skip
-    linear = road_sweep(vehicle, frequencies, amplitude=ROAD_AMPLITUDE, method="linear")  # type: ignore[arg-type]
+    linear = road_sweep(vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="linear")
     speed = ENGINE_SPEED_RPM * math.pi / 30.0
     road = SineRoad(amplitude=ROAD_AMPLITUDE, frequency=ROAD_FREQUENCY)
     time = {
@@ -89,13 +91,13 @@ def run(
             duration=DURATION,
             mounts=kind,
             engine_speed=speed,
-            road_input=road,  # type: ignore[arg-type]
+            road_input=road,
             parameters_json=parameters.to_json(),
         )
         for kind in ("hydraulic", "rubber")
     }
     decided = paper_findings.decide(sweep, band)
-    reading = paper_findings.read_fully(sweep, band, vehicle.engine.mass, decided)  # type: ignore[union-attr]
+    reading = paper_findings.read_fully(sweep, band, vehicle.engine.mass, decided)
     return Study(parameters, found, sweep, linear, time, decided, band, {}, reading)
 
 

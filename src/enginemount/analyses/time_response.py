@@ -225,7 +225,15 @@ def _dataset(
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
-def _sample_road(times, t0, dt, displacement, velocity, z, zd) -> None:
+def _sample_road(
+    times: np.ndarray,
+    t0: float,
+    dt: float,
+    displacement: np.ndarray,
+    velocity: np.ndarray,
+    z: np.ndarray,
+    zd: np.ndarray,
+) -> None:
     for k, t in enumerate(times):
         for j in range(4):
             z[k, j], zd[k, j] = road.road_at(float(t), t0, dt, displacement, velocity, j)

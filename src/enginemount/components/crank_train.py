@@ -178,7 +178,7 @@ OUTPUT_UNITS = ("N", "N", "N", "N*m", "N*m", "N*m")
 OUTPUT_SIZE = 6
 
 
-def reference_axes(crank_axis: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+def reference_axes(crank_axis: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Return e_0 (vehicle +z projected normal to the crank axis) and e_1 = a x e_0.
 
     Parameters

@@ -446,7 +446,7 @@ class HydraulicMount:
     internal_label = "fluid"
 
     def parameters(self, layout: Any, mount: str) -> HydraulicMountParameters:
-        return layout.hydraulic  # type: ignore[no-any-return]
+        return layout.hydraulic
 
     def state_names(self, parameters: HydraulicMountParameters) -> tuple[str, ...]:
         return STATE_NAMES

@@ -56,10 +56,15 @@ class MountType(Protocol):
         What its internal states are, for naming modes they dominate (``"fluid"``).
     """
 
-    name: str
-    code: int
-    table: str | None
-    internal_label: str
+    # read-only: a type's class attributes (a property here, so that each may be narrower)
+    @property
+    def name(self) -> str: ...
+    @property
+    def code(self) -> int: ...
+    @property
+    def table(self) -> str | None: ...
+    @property
+    def internal_label(self) -> str: ...
 
     def parameters(self, layout: Any, mount: str) -> Any:
         """Its parameters from a vehicle mount's layout (InputError if the table is missing)."""

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -234,10 +234,12 @@ def write_linear_model(linear: LinearModel, path: str | Path, what: str = "path"
     matrices = {"A": linear.a, "B": linear.b, "C": linear.c, "D": linear.d}
     with atomic_path(target) as temporary, temporary.open("wb") as handle:
         if target.suffix.lower() == ".npz":
-            np.savez(handle, **matrices, **{k: np.array(v, dtype=str) for k, v in names.items()})
+            # one dict[str, Any]: mypy matches a ** of arrays against savez's allow_pickle keyword
+            arrays: dict[str, Any] = {**matrices, **{k: np.array(v, dtype=str) for k, v in names.items()}}
+            np.savez(handle, **arrays)
         else:
             from scipy.io import savemat
 
             cells = {k: np.array(list(v), dtype=object).reshape(-1, 1) for k, v in names.items()}
-            savemat(handle, {**matrices, **cells}, oned_as="column")
+            savemat(handle, {**matrices, **cells}, oned_as="column")  # type: ignore[arg-type]  # takes a file too
     return target

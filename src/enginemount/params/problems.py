@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
+from typing import Any, get_args
 
 from pydantic import BaseModel, ValidationError
 
@@ -80,7 +80,7 @@ def _resolve_loc(model: type[BaseModel], loc: tuple[Any, ...]) -> tuple[type[Bas
         annotation = info.annotation
         origin = getattr(annotation, "__origin__", None)
         if origin is dict:
-            current = annotation.__args__[1]
+            current = get_args(annotation)[1]
             i += 2
             continue
         current = annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None

@@ -69,9 +69,9 @@ def _restart_history(z: np.ndarray, ends: np.ndarray, changes: np.ndarray) -> No
 
 @njit(STEADY_STATE_SIGNATURE, cache=True, nogil=True)
 def steady_state(
-    rhs,
-    jac,
-    output,
+    rhs: rb.RhsFunction,
+    jac: rb.JacFunction,
+    output: rb.RhsFunction,
     p: np.ndarray,
     y0: np.ndarray,
     t0: float,
@@ -169,9 +169,9 @@ def steady_state(
                 swing_lo[i] = min(swing_lo[i], z[i])
                 swing_hi[i] = max(swing_hi[i], z[i])
         # shift the period-end history and the change histories by one period
-        for r in range(MAX_MULTIPLE):
+        for row in range(MAX_MULTIPLE):
             for i in range(n):
-                ends[r, i] = ends[r + 1, i]
+                ends[row, i] = ends[row + 1, i]
         for i in range(n):
             ends[MAX_MULTIPLE, i] = z[i]
         for m in range(1, MAX_MULTIPLE + 1):
@@ -419,9 +419,9 @@ class PeriodicResponse:
 
 
 def run_steady_state(
-    rhs: object,
-    jac: object,
-    output: object,
+    rhs: rb.RhsFunction,
+    jac: rb.JacFunction,
+    output: rb.RhsFunction,
     parameters: np.ndarray,
     initial_state: np.ndarray,
     period: float,
@@ -449,9 +449,9 @@ def run_steady_state(
 
 
 def _run_once(
-    rhs: object,
-    jac: object,
-    output: object,
+    rhs: rb.RhsFunction,
+    jac: rb.JacFunction,
+    output: rb.RhsFunction,
     parameters: np.ndarray,
     initial_state: np.ndarray,
     period: float,

@@ -27,6 +27,8 @@ next to flows of 1e-5 m^3/s). ``atol`` is therefore relative to ``scale``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import TypeAlias
 
 import numpy as np
 from numba import njit, types
@@ -38,6 +40,9 @@ JAC_SIGNATURE = types.void(types.float64, types.float64[::1], types.float64[::1]
 OUTPUT_SIGNATURE = RHS_SIGNATURE
 RhsType = types.FunctionType(RHS_SIGNATURE)
 JacType = types.FunctionType(JAC_SIGNATURE)
+#: The Python-level types of those functions, for a type checker (numba reads the signatures).
+RhsFunction: TypeAlias = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
+JacFunction: TypeAlias = Callable[[float, np.ndarray, np.ndarray, np.ndarray], None]
 
 # RODAS4 coefficients (Hairer & Wanner 1996, rodas.f, METH=1), Sandu's formulation:
 #   G = I/(h*GAMMA) - J
@@ -160,7 +165,7 @@ def _f_scaled(rhs, t, z, p, scale, ytmp, out):
 
 
 @njit(cache=True)
-def make_workspace(scale: np.ndarray, n_kinematic: int):
+def make_workspace(scale: np.ndarray, n_kinematic: int) -> tuple[np.ndarray, ...]:
     """Arrays :func:`advance` reuses, allocated once per integration.
 
     ``n_kinematic`` > 0 declares that the first ``n_kinematic`` equations are kinematic,
@@ -226,8 +231,8 @@ def _solve(
 
 @njit(cache=True, nogil=True)
 def advance(
-    rhs,
-    jac,
+    rhs: RhsFunction,
+    jac: JacFunction,
     t: float,
     z: np.ndarray,
     t_end: float,
@@ -238,7 +243,7 @@ def advance(
     h_max: float,
     max_steps: int,
     stats: np.ndarray,
-    work,
+    work: tuple[np.ndarray, ...],
     n_kin: int,
 ) -> int:
     """Advance scaled state ``z`` in place from ``t`` to exactly ``t_end``.
@@ -376,8 +381,8 @@ INTEGRATE_SIGNATURE = types.int64(
 
 @njit(INTEGRATE_SIGNATURE, cache=True, nogil=True)
 def integrate(
-    rhs,
-    jac,
+    rhs: RhsFunction,
+    jac: JacFunction,
     y0: np.ndarray,
     t_out: np.ndarray,
     p: np.ndarray,

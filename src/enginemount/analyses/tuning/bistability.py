@@ -59,7 +59,7 @@ def bistability(
     amplitude = _check_amplitude(amplitude, "amplitude")
     frequency_range = _check_range(frequency_range)
     grid = np.geomspace(frequency_range[0], frequency_range[1], points)
-    result = dynamic_stiffness(mount, [amplitude], grid, branches=True, settings=settings, workers=workers)
+    result = dynamic_stiffness(mount, [amplitude], grid.tolist(), branches=True, settings=settings, workers=workers)
     responses = []
     for j, f in enumerate(grid):
         k = result["stiffness"].values[0, j]

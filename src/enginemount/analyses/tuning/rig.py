@@ -40,7 +40,9 @@ class _Rig:
         self.evaluations = 0
         self.failures: list[tuple[float, float]] = []
 
-    def points(self, mount: HydraulicMountParameters, amplitude: float, frequencies: Sequence[float]) -> np.ndarray:
+    def points(
+        self, mount: HydraulicMountParameters, amplitude: float, frequencies: Sequence[float] | np.ndarray
+    ) -> np.ndarray:
         """K* [N/m] at each frequency (NaN where no periodic steady state was found)."""
         points = [(amplitude, float(f)) for f in frequencies]
         values = rig_stiffness([mount], points, settings=self.settings, workers=self.workers)[0]

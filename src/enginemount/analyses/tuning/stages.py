@@ -136,7 +136,8 @@ def _nearest_feasible_step(
     none exists, the step that minimises the largest linearised g."""
     constraints = [{"type": "ineq", "fun": lambda s: aim - (g + jac @ s), "jac": lambda s: -jac}]
     x0 = np.clip(np.zeros_like(za), lo, hi)
-    result = scipy.optimize.minimize(
+    # scipy-stubs type a constraint's fun as scalar-valued; SLSQP takes a vector of them
+    result = scipy.optimize.minimize(  # type: ignore[call-overload]
         lambda s: float(np.sum((za + s) ** 2)),
         x0,
         jac=lambda s: 2.0 * (za + s),
