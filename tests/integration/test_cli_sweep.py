@@ -82,7 +82,7 @@ def test_failed_points_are_kept_missing_and_reported(tmp_path: Path) -> None:
 
 def test_bad_sweep_input(tmp_path: Path) -> None:
     for args, fragment in (
-        (["--mounts", "hydraulic,steel"], "each must be hydraulic or rubber"),
+        (["--mounts", "hydraulic,steel"], "each must be hydraulic, rubber or viscoelastic"),
         (["--freq-min", "10", "--freq-max", "1"], "--freq-max"),
         (["--amplitude", "5 s"], "--amplitude"),
         (["--resume"], "nothing to resume"),

@@ -14,7 +14,6 @@ Two checks over the text files of ``src/``, ``tests/``, ``benchmarks/``, ``docs/
 
 from __future__ import annotations
 
-import fnmatch
 import re
 from pathlib import Path
 
@@ -26,20 +25,6 @@ SUFFIXES = {".py", ".md", ".toml", ".json", ".txt", ".cfg", ".ini", ".yml", ".ya
 SKIPPED_FOLDERS = {"__pycache__", ".pytest_cache", ".ruff_cache", ".hypothesis"}
 THIS_FILE = Path(__file__).resolve()
 
-# pending the refactor of issue 12: these files are being rewritten elsewhere; their citations
-# move to docs/ with that rewrite, and this list goes then.
-PENDING = (
-    "src/enginemount/model/*.py",
-    "src/enginemount/components/hydraulic_mount.py",
-    "src/enginemount/components/rubber_mount.py",
-    "src/enginemount/components/mount_element.py",
-    "src/enginemount/analyses/frequency_response.py",
-    "src/enginemount/analyses/dynamic_stiffness.py",
-    "src/enginemount/cli.py",
-    "src/enginemount/cli/*",
-    "src/enginemount/commands/*",
-    "src/enginemount/compiled.py",
-)
 
 # Citations of sources outside the repository.
 OUTSIDE = (
@@ -63,10 +48,6 @@ HEADING = re.compile(r"^#{1,6}\s+(?:(?P<number>\d+(?:\.\d+)*)\.?\s+)?(?P<title>.
 
 def _relative(path: Path) -> str:
     return path.relative_to(ROOT).as_posix()
-
-
-def _pending(relative: str) -> bool:
-    return any(fnmatch.fnmatchcase(relative, pattern) for pattern in PENDING)
 
 
 def _scanned_files() -> list[Path]:
@@ -137,8 +118,6 @@ def test_nothing_cites_sources_outside_the_repository() -> None:
     offending = []
     for path in FILES:
         relative = _relative(path)
-        if _pending(relative):
-            continue
         text = path.read_text(encoding="utf-8", errors="replace")
         offending += [f"{relative}: {line}" for line in _outside_citations(relative, text)]
     assert not offending, "cite docs/model.md or docs/parameters.md instead:\n" + "\n".join(offending)
@@ -149,8 +128,6 @@ def test_cited_documents_and_sections_exist() -> None:
     cited = 0
     for path in FILES:
         relative = _relative(path)
-        if _pending(relative):
-            continue
         text = path.read_text(encoding="utf-8", errors="replace")
         for m in CITATION.finditer(text):
             cited += 1

@@ -200,7 +200,7 @@ def tune_mount_command(
     click.echo(f"tuned {result.base.origin} ({result.base.route} route): {result.message}")
     click.echo(f"{'target':<34} {'wanted':>12} {'reached':>12}  met")
     peak = result.peak
-    rows = [
+    rows: list[tuple[str, float | str | None, float, bool | None]] = [
         ("peak frequency at %g mm [Hz]" % (1e3 * amplitude), frequency, peak.frequency, result.met["peak_frequency"])
     ]
     rows.append(("peak loss angle [deg]", angle, peak.loss_angle, result.met.get("peak_loss_angle")))

@@ -140,18 +140,22 @@ def calibrate_command(
     """
     from pathlib import Path
 
+    import numpy as np
+
     from enginemount.analyses.calibration import calibrate, calibrated_table, write_calibrated
     from enginemount.params import loading
+    from enginemount.params.schema import VehicleParameters
 
     targets = _frequency_list(target_frequencies, unit)
     check_outputs({"--out": out})
     base = loading.load_vehicle(vehicle)
+    assert isinstance(base.model, VehicleParameters)  # load_vehicle validates a vehicle set
     result = calibrate(
         base.model,
-        targets,
+        np.asarray(targets, dtype=float),
         regularisation=regularisation,
         base_name=base.origin,
-        sized_to_rate=base.sized_to_rate,  # type: ignore[arg-type]
+        sized_to_rate=base.sized_to_rate,
     )
     click.echo(f"calibrated {base.origin}: {'converged' if result.success else 'NOT converged: ' + result.message}")
     click.echo(f"{'target rad/s':>13} {'fitted rad/s':>13} {'error %':>8}")

@@ -32,7 +32,8 @@ _SHOWN_DIFFERENCES = 8
 def settings_record(settings: Any) -> dict[str, Any]:
     """Solver settings (a dataclass such as SweepSettings or SteadyStateSettings, nested or not)
     as plain JSON values, for a store's configuration: every field, exactly."""
-    values = dataclasses.asdict(settings) if dataclasses.is_dataclass(settings) else dict(settings)
+    is_instance = dataclasses.is_dataclass(settings) and not isinstance(settings, type)
+    values = dataclasses.asdict(settings) if is_instance else dict(settings)
     return json.loads(json.dumps(values, default=repr))
 
 
