@@ -24,8 +24,10 @@ def vehicle():
     return load_vehicle("paper").model
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture
 def response(vehicle):
+    """A fresh run per test (50 ms of simulated time), so a mutation-testing run attributes the
+    run to every test that checks it."""
     road = SineRoad(amplitude=2e-3, frequency=6.0)
     return simulate(vehicle, duration=0.05, engine_speed=OMEGA, road_input=road, output_step=1e-3), road
 

@@ -129,6 +129,12 @@ def test_geometry_formulas_reproduce_parameters_md() -> None:
     assert lumped["decoupler_inertia"] == pytest.approx(
         0.004 / lumped["decoupler_area"] ** 2 + 1070 * 0.004 / hole_area
     )
+    # G2, G5 and G6 worked by hand (not rounded): Hagen-Poiseuille 128 mu L / (pi d^4) for the
+    # track, and for 60 parallel holes through two 2 mm plates 128 mu (2t) / (n pi d_h^4); the
+    # turbulent loss K rho v^2 / 2 through the holes' area
+    assert lumped["track_resistance"] == pytest.approx(5.43373e6, rel=1e-4)
+    assert lumped["decoupler_resistance"] == pytest.approx(1.17369e5, rel=1e-4)
+    assert lumped["decoupler_turbulent_resistance"] == pytest.approx(4.46147e9, rel=1e-4)
 
 
 def test_state_scales_positive(default_mount) -> None:

@@ -153,3 +153,48 @@ def test_fluid_energy_is_twice_the_kinetic_energy_of_a_free_fluid_oscillation(de
     kinetic = 0.5 * lossless.track_inertia * abs(mode[hem.QI]) ** 2
     energy = hem.TYPE.internal_energy(lossless, mode, 0.0)
     assert energy == pytest.approx(2 * kinetic, rel=1e-9)
+
+
+def test_static_equilibrium_limit_and_exceeded(hydraulic) -> None:
+    """The limit must be finite and > 0; a mount is listed when its largest deflection exceeds
+    the limit, and not when the limit equals it; the result carries q and the limit used."""
+    from enginemount.model.statics import static_equilibrium
+
+    for bad in (0.0, -1e-3, math.nan, math.inf):
+        with pytest.raises(InputError, match="static deflection limit"):
+            static_equilibrium(hydraulic, bad)
+    free = static_equilibrium(hydraulic, 1.0)
+    assert free.exceeded == [] and free.limit == 1.0
+    load = hydraulic.gravity_load()
+    np.testing.assert_allclose(
+        hydraulic.stiffness_with_axial_rates() @ free.displacement, load, rtol=1e-9, atol=1e-9 * np.abs(load).max()
+    )
+    largest = {name: float(np.abs(d).max()) for name, d in free.mount_deflection.items()}
+    name, value = max(largest.items(), key=lambda item: item[1])
+    assert static_equilibrium(hydraulic, value).exceeded == [n for n, v in largest.items() if v > value]
+    assert name in static_equilibrium(hydraulic, 0.999 * value).exceeded
+
+
+def test_undamped_stiffness_of_a_linear_vehicle_is_its_stiffness_matrix() -> None:
+    """On rubber mounts the whole axial rate is already in K, so the stiffness of the undamped
+    modes is K itself; on hydraulic mounts it adds exactly k_LF a a^T per mount."""
+    vehicle = load_vehicle("paper").model
+    rubber = vm.build_model(vehicle, "rubber")
+    np.testing.assert_array_equal(rubber.stiffness_with_axial_rates(), rubber.stiffness)
+    hydraulic = vm.build_model(vehicle, "hydraulic")
+    expected = hydraulic.stiffness.copy()
+    for m in hydraulic.mounts:
+        h = m.layout.hydraulic
+        k_lf = h.rubber_stiffness + h.pumping_area**2 / (h.upper_chamber_compliance + h.lower_chamber_compliance)
+        expected += k_lf * np.outer(m.axial, m.axial)
+    np.testing.assert_allclose(hydraulic.stiffness_with_axial_rates(), expected, rtol=1e-12, atol=1e-6)
+
+
+def test_iso8608_psd_is_the_standards_line() -> None:
+    """ISO 8608: G_d(n) = G_d(n0) (n / n0)^-2 with n0 = 0.1 cycles/m; class A has 16e-6 m^3 at
+    n0 and each class four times the previous."""
+    from enginemount.components.road import iso8608_displacement_psd
+
+    n = np.array([0.1, 0.2, 0.05, 1.0])
+    np.testing.assert_allclose(iso8608_displacement_psd("A", n), 16e-6 * (n / 0.1) ** -2, rtol=1e-14)
+    np.testing.assert_allclose(iso8608_displacement_psd("C", n), 16 * 16e-6 * (n / 0.1) ** -2, rtol=1e-14)
