@@ -14,7 +14,7 @@ non-zero exit status (2); points of a sweep whose solver failed are listed and g
 status 3, with the other points written.
 """
 
-from enginemount.cli import fit_mount, linearise, params, reproduce, sweeps, tune_mount, vehicle  # noqa: F401
+from enginemount.cli import fit_mount, linearise, metrics, params, reproduce, sweeps, tune_mount, vehicle  # noqa: F401
 from enginemount.cli.main import EXIT_POINTS_FAILED, EXIT_USER_ERROR, main
 
 __all__ = ["EXIT_POINTS_FAILED", "EXIT_USER_ERROR", "main"]
