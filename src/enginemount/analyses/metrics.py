@@ -31,11 +31,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from enginemount.analyses.modes import engine_modes, undamped
+from enginemount.analyses.modes import Mode, engine_modes, undamped
 from enginemount.errors import InputError
 from enginemount.model import linear
 from enginemount.model import vehicle as vm
 from enginemount.params.schema import VehicleParameters
+from enginemount.solvers.modal import undamped_modes
 
 #: The road of ``peak_transmitted_force_z_n``: amplitude [m] and band [Hz], and the grid on it.
 FORCE_ROAD_AMPLITUDE = 5e-3
@@ -87,8 +88,9 @@ class DesignMetrics:
     scalars: dict[str, float] = field(default_factory=dict)
 
 
-def torque_roll_axis(model: vm.VehicleModel) -> TorqueRollAxis:
-    """The TRA of the engine and its decoupling (module docstring)."""
+def torque_roll_axis(model: vm.VehicleModel, modes: list[Mode] | None = None) -> TorqueRollAxis:
+    """The TRA of the engine and its decoupling (module docstring); ``modes`` are the engine
+    modes of ``model`` (:func:`~enginemount.analyses.modes.engine_modes`) if already found."""
     engine = model.parameters.engine
     inertia = np.array(engine.inertia, dtype=float)
     crank = np.array(engine.crank_train.crank_axis, dtype=float)
@@ -97,12 +99,13 @@ def torque_roll_axis(model: vm.VehicleModel) -> TorqueRollAxis:
     mass = model.mass[vm.ENGINE, vm.ENGINE]
     stiffness = model.stiffness_with_axial_rates()[vm.ENGINE, vm.ENGINE]
     residual = decoupling_residual(mass, stiffness, np.concatenate([np.zeros(3), direction]))
-    modes = engine_modes(undamped(model))
-    omega, shapes = _engine_shapes(model)
+    if modes is None:
+        modes = engine_modes(undamped(model))
+    # the shapes in the order of the undamped modes, so mode.number - 1 is a mode's column
+    _, shapes = undamped_modes(model.mass, model.stiffness_with_axial_rates())
     best = (-1.0, 0, direction)
     for number, mode in enumerate(modes, start=1):
-        shape = shapes[:, int(np.argmin(np.abs(omega - mode.frequency)))]
-        rotation = shape[3:6]
+        rotation = shapes[3:6, mode.number - 1]
         norm = np.linalg.norm(rotation)
         if norm == 0.0:
             continue
@@ -124,13 +127,6 @@ def decoupling_residual(mass: np.ndarray, stiffness: np.ndarray, motion: np.ndar
     mu = mass @ motion
     rayleigh = float(motion @ ku) / float(motion @ mu)
     return float(np.linalg.norm(ku - rayleigh * mu) / np.linalg.norm(ku))
-
-
-def _engine_shapes(model: vm.VehicleModel) -> tuple[np.ndarray, np.ndarray]:
-    from enginemount.solvers.modal import undamped_modes
-
-    omega, shapes = undamped_modes(model.mass, model.stiffness_with_axial_rates())
-    return omega, shapes[vm.ENGINE, :]
 
 
 def peak_transmitted_force(model: vm.VehicleModel) -> tuple[float, float]:
@@ -160,7 +156,7 @@ def design_metrics(vehicle: VehicleParameters, mounts: str | None = None) -> Des
     static = vm.static_equilibrium(model)
     deflection = {name: float(np.abs(d).max()) for name, d in static.mount_deflection.items()}
     force, force_frequency = peak_transmitted_force(model)
-    tra = torque_roll_axis(model)
+    tra = torque_roll_axis(model, modes)
     scalars: dict[str, float] = {f"engine_mode_{k}_hz": m.frequency / (2 * math.pi) for k, m in enumerate(modes, 1)}
     scalars |= {
         "max_static_deflection_m": max(deflection.values()),
