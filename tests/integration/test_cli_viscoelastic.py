@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-import tomllib
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -22,23 +20,10 @@ def _run(*args: str) -> tuple[int, str, str]:
 
 
 @pytest.fixture(scope="module")
-def vehicle_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """``paper`` with every mount viscoelastic: two branches of 30 % and 20 % of the mount's
-    axial rate relaxing at 5 and 40 Hz."""
-    path = resources.files("enginemount.params") / "data" / "vehicles" / "paper.toml"
-    data = tomllib.loads(path.read_text())
-    for mount in data["mounts"].values():
-        rates = mount["rates"]["value"] if isinstance(mount["rates"], dict) else mount["rates"]
-        static = float(str(rates[2]).split()[0])
-        k = [0.3 * static, 0.2 * static]
-        c = [k[0] / (2 * np.pi * 5.0), k[1] / (2 * np.pi * 40.0)]
-        mount["type"] = "viscoelastic"
-        mount["viscoelastic"] = {
-            "branch_stiffness": [f"{v:.9g} N/m" for v in k],
-            "branch_damping": [f"{v:.9g} N*s/m" for v in c],
-        }
+def vehicle_file(tmp_path_factory: pytest.TempPathFactory, viscoelastic_vehicle_table) -> Path:
+    """The shared viscoelastic vehicle (tests/conftest.py) as a file."""
     out = tmp_path_factory.mktemp("visco") / "visco.toml"
-    out.write_text(tomli_w.dumps(data))
+    out.write_text(tomli_w.dumps(viscoelastic_vehicle_table))
     return out
 
 

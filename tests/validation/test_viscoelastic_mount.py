@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
-from importlib import resources
 from typing import Any
 
 import numpy as np
@@ -25,32 +23,11 @@ from enginemount.model import linear
 from enginemount.model import vehicle as vm
 from enginemount.params.loading import from_dict, load_vehicle
 
-# an elastomer whose stiffness rises by half between 1 and 100 Hz: two branches relaxing at
-# 5 Hz and 40 Hz (tau = 1 / (2 pi f_c))
-BRANCH_SHARES = (0.3, 0.2)
-CORNER_FREQUENCIES = (5.0, 40.0)
-
-
-def _branches(static_rate: float) -> dict[str, list[str]]:
-    k = [share * static_rate for share in BRANCH_SHARES]
-    c = [ki / (2 * math.pi * fc) for ki, fc in zip(k, CORNER_FREQUENCIES, strict=True)]
-    return {"branch_stiffness": [f"{v:.9g} N/m" for v in k], "branch_damping": [f"{v:.9g} N*s/m" for v in c]}
-
-
-def _vehicle_table() -> dict[str, Any]:
-    path = resources.files("enginemount.params") / "data" / "vehicles" / "paper.toml"
-    data = tomllib.loads(path.read_text())
-    for mount in data["mounts"].values():
-        rates = mount["rates"]["value"] if isinstance(mount["rates"], dict) else mount["rates"]
-        static = float(str(rates[2]).split()[0])
-        mount["type"] = "viscoelastic"
-        mount["viscoelastic"] = _branches(static)
-    return data
-
 
 @pytest.fixture(scope="module")
-def vehicle() -> Any:
-    return from_dict(_vehicle_table(), "vehicle", origin="viscoelastic.toml").model
+def vehicle(viscoelastic_vehicle_table) -> Any:
+    """``paper`` on viscoelastic mounts (the shared table of tests/conftest.py)."""
+    return from_dict(viscoelastic_vehicle_table, "vehicle", origin="viscoelastic.toml").model
 
 
 def test_kernels_give_the_closed_form_dynamic_stiffness() -> None:
@@ -201,8 +178,8 @@ def test_missing_table_is_a_clear_error() -> None:
         vm.build_model(load_vehicle("paper").model, "viscoelastic")
 
 
-def test_bad_branches_are_rejected() -> None:
-    data = _vehicle_table()
+def test_bad_branches_are_rejected(viscoelastic_vehicle_table) -> None:
+    data = viscoelastic_vehicle_table
     bad = copy.deepcopy(data)
     bad["mounts"]["rear"]["viscoelastic"]["branch_damping"] = ["10 N*s/m"]
     with pytest.raises(ParameterError, match="branch_damping has 1 values and branch_stiffness 2"):
