@@ -35,3 +35,9 @@ class InputError(EngineMountError, ValueError):
 
 class SolverError(EngineMountError, RuntimeError):
     """The time integrator or the steady-state search failed at a point."""
+
+
+class SolverFailure(SolverError):
+    """A periodic orbit's equations could not be evaluated or solved at a point (a period map
+    that failed to integrate, a corrector that did not converge); a continuation records it
+    at that point and goes on or ends the branch."""
