@@ -41,9 +41,3 @@ class SolverFailure(SolverError):
     """A periodic orbit's equations could not be evaluated or solved at a point (a period map
     that failed to integrate, a corrector that did not converge); a continuation records it
     at that point and goes on or ends the branch."""
-
-
-class SolverFailure(SolverError):
-    """A periodic-orbit residual or its linearisation could not be evaluated at a point (the
-    integrator failed, a state became non-finite). Continuation catches it, shrinks its step
-    and, failing that, records the point as a failure; it never escapes a continuation run."""
