@@ -1,0 +1,203 @@
+"""The continuation core on algebraic fixed-point problems with known bifurcations.
+
+A fixed point of a map f is a period-1 orbit; R(x, lambda) = f(x) - x, its multipliers the
+eigenvalues of Df. Each map below has its bifurcations in closed form:
+
+- g(x) = x + lambda - x^2: fixed points +-sqrt(lambda), a fold at lambda = 0 (multiplier 1 - 2 x:
+  the upper branch stable for 0 < lambda < 1, the lower unstable);
+- the logistic map lambda x (1 - x): x* = 1 - 1/lambda with multiplier 2 - lambda, a period
+  doubling at lambda = 3, the period-2 orbit x+- = [(l + 1) +- sqrt((l - 3)(l + 1))] / (2 l) with
+  multiplier -l^2 + 2 l + 4, which doubles again at l = 1 + sqrt(6) (May, Nature 261, 1976, 459);
+- a planar map rotating by 1 rad and stretching by (1 + lambda) about a moving centre: a
+  Neimark-Sacker point at lambda = 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+
+from enginemount.errors import SolverFailure
+from enginemount.solvers import continuation as ct
+
+
+class MapProblem:
+    """R(x, lambda) = f^q(x) - x for a map f with its derivative."""
+
+    def __init__(
+        self,
+        f: Callable[[np.ndarray, float], np.ndarray],
+        df: Callable[[np.ndarray, float], np.ndarray],
+        dimension: int,
+        q: int = 1,
+        fail_above: float = math.inf,
+    ) -> None:
+        self.f, self.df, self.dimension, self.q, self.fail_above = f, df, dimension, q, fail_above
+        self.linearise_calls = 0
+        self.residual_calls = 0
+
+    def _iterate(self, x: np.ndarray, parameter: float) -> tuple[np.ndarray, np.ndarray]:
+        if parameter > self.fail_above:
+            raise SolverFailure(f"no map beyond {self.fail_above}")
+        m = np.eye(self.dimension)
+        for _ in range(self.q):
+            m = self.df(x, parameter) @ m
+            x = self.f(x, parameter)
+        return x, m
+
+    def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
+        self.residual_calls += 1
+        return self._iterate(x, parameter)[0] - x
+
+    def linearise(self, x: np.ndarray, parameter: float) -> ct.Linearisation:
+        self.linearise_calls += 1
+        _, m = self._iterate(x, parameter)
+        d = 1e-6
+        dl = (self._iterate(x, parameter + d)[0] - self._iterate(x, parameter - d)[0]) / (2 * d)
+        mu, v = np.linalg.eig(m)
+        return ct.Linearisation(m - np.eye(self.dimension), dl, mu, v)
+
+    def period_doubled(self) -> MapProblem:
+        return MapProblem(self.f, self.df, self.dimension, 2 * self.q, self.fail_above)
+
+
+def fold_map(fail_above: float = math.inf) -> MapProblem:
+    return MapProblem(lambda x, l: x + l - x**2, lambda x, l: np.array([[1.0 - 2.0 * x[0]]]), 1, fail_above=fail_above)
+
+
+def logistic() -> MapProblem:
+    return MapProblem(lambda x, l: l * x * (1 - x), lambda x, l: np.array([[l * (1 - 2 * x[0])]]), 1)
+
+
+def rotation_map() -> MapProblem:
+    def centre(l: float) -> np.ndarray:
+        return np.array([l, l * l])
+
+    def a(l: float) -> np.ndarray:
+        return (1 + l) * np.array([[math.cos(1.0), -math.sin(1.0)], [math.sin(1.0), math.cos(1.0)]])
+
+    def f(x: np.ndarray, l: float) -> np.ndarray:
+        d = x - centre(l)
+        return centre(l) + a(l) @ d - (d @ d) * d
+
+    def df(x: np.ndarray, l: float) -> np.ndarray:
+        d = x - centre(l)
+        return a(l) - (d @ d) * np.eye(2) - 2 * np.outer(d, d)
+
+    return MapProblem(f, df, 2)
+
+
+SETTINGS = ct.ContinuationSettings(tolerance=1e-11, initial_step=0.05, max_step=0.1)
+
+
+def test_fold_is_found_where_it_is_and_the_branch_turns_back_unstable() -> None:
+    problem = fold_map()
+    branch = ct.continue_branch(problem, np.array([0.7]), 0.5, -1.0, SETTINGS)
+    folds = branch.events_of("fold")
+    assert len(folds) == 1
+    assert abs(folds[0].parameter) < 1e-6
+    fold_point = branch.points[folds[0].index]
+    assert abs(fold_point.x[0]) < 2e-3  # x = sqrt(lambda) is flat in lambda there
+    # every point lies on x^2 = lambda; upper stable, lower unstable
+    for p in branch.points:
+        assert abs(p.x[0] ** 2 - p.parameter) < 1e-9
+        if abs(p.x[0]) > 1e-3:
+            assert p.stable == (p.x[0] > 0)
+    # the branch returns to the interval's end exactly, on the lower branch
+    assert branch.points[-1].parameter == 0.5
+    assert branch.points[-1].x[0] == pytest.approx(-math.sqrt(0.5), abs=1e-9)
+    assert not branch.events_of("failure")
+    assert np.all(np.diff([p.arclength for p in branch.points]) > 0)
+
+
+def test_chord_newton_spends_about_one_linearisation_per_point() -> None:
+    problem = fold_map()
+    branch = ct.continue_branch(problem, np.array([0.7]), 0.5, -1.0, SETTINGS)
+    assert problem.linearise_calls == branch.linearisations
+    assert problem.linearise_calls <= 1.5 * len(branch.points)
+
+
+def test_resample_gives_a_row_per_spanning_segment_each_a_true_orbit() -> None:
+    branch = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, -1.0, SETTINGS)
+    rows = ct.resample(branch, [0.25, 0.1, -0.5], SETTINGS)
+    assert sorted((r.parameter, round(r.x[0], 9)) for r in rows) == [
+        (0.1, round(-math.sqrt(0.1), 9)), (0.1, round(math.sqrt(0.1), 9)),
+        (0.25, -0.5), (0.25, 0.5),
+    ]  # fmt: skip
+    for r in rows:
+        assert r.converged and r.stable == (r.x[0] > 0)
+        assert abs(r.x[0] ** 2 - r.parameter) < 1e-11
+
+
+def test_period_doubling_located_and_switched_onto_the_period_two_branch() -> None:
+    problem = logistic()
+    branch = ct.continue_branch(problem, np.array([0.6]), 2.5, 3.6, SETTINGS)
+    pd = branch.events_of("period-doubling")
+    assert len(pd) == 1 and abs(pd[0].parameter - 3.0) < 1e-6
+    assert branch.points[-1].parameter == 3.6
+    for p in branch.points:
+        assert p.x[0] == pytest.approx(1 - 1 / p.parameter, abs=1e-10)
+        assert p.stable == (p.parameter < 3.0 - 1e-6) or abs(p.parameter - 3.0) < 1e-5
+    two = ct.switch_period_doubling(branch, pd[0], 2.5, 3.6, SETTINGS)
+    assert two.period_multiple == 2 and not two.events_of("failure")
+    assert two.points[-1].parameter == 3.6
+    for p in two.points[1:]:
+        l = p.parameter
+        root = math.sqrt((l - 3) * (l + 1))
+        assert min(abs(p.x[0] - ((l + 1) + s * root) / (2 * l)) for s in (1, -1)) < 1e-9
+        assert abs(problem.residual(p.x, l)[0]) > 1e-3 * (l - 3)  # not a period-1 orbit
+    # the period-2 branch doubles again at 1 + sqrt(6)
+    again = two.events_of("period-doubling")
+    assert len(again) == 1 and abs(again[0].parameter - (1 + math.sqrt(6))) < 1e-6
+    stable = [p for p in two.points if p.parameter < 3.4]
+    assert stable and all(p.stable for p in stable)
+
+
+def test_neimark_sacker_point_of_a_rotating_map() -> None:
+    branch = ct.continue_branch(rotation_map(), np.array([-0.5, 0.25]), -0.5, 0.4, SETTINGS)
+    ns = branch.events_of("neimark-sacker")
+    assert len(ns) == 1 and abs(ns[0].parameter) < 1e-6
+    assert not branch.events_of("period-doubling") and not branch.events_of("fold")
+    for p in branch.points:
+        np.testing.assert_allclose(p.x, [p.parameter, p.parameter**2], atol=1e-9)
+        if abs(p.parameter) > 1e-5:
+            assert p.stable == (p.parameter < 0)
+
+
+def test_a_solver_failure_ends_the_branch_cleanly_with_a_failure_event() -> None:
+    branch = ct.continue_branch(fold_map(fail_above=0.3), np.array([0.3]), 0.1, 0.9, SETTINGS)
+    failures = branch.events_of("failure")
+    assert len(failures) == 1 and branch.events[-1] is failures[0]
+    assert 0.29 < failures[0].parameter <= 0.3
+    assert all(p.parameter <= 0.3 for p in branch.points)
+
+
+def test_no_orbit_at_the_start_is_a_failure_event_not_an_exception() -> None:
+    branch = ct.continue_branch(fold_map(), np.array([0.3]), -0.5, 0.5, SETTINGS)  # x^2 = -0.5 has no root
+    assert not branch.points and branch.events[0].kind == "failure"
+
+
+def test_parameter_step_cap_is_honoured() -> None:
+    settings = ct.ContinuationSettings(tolerance=1e-11, max_parameter_step=0.01, max_step=1.0)
+    branch = ct.continue_branch(logistic(), np.array([0.6]), 2.5, 2.9, settings)
+    steps = np.diff(branch.parameters)
+    assert np.all(steps <= 0.0101) and branch.parameters[-1] == 2.9  # the cap is on the predicted change
+
+
+def test_merge_keeps_distinct_branches_apart_and_joins_the_same() -> None:
+    upper = ct.continue_branch(fold_map(), np.array([0.3]), 0.1, 0.5, SETTINGS)
+    upper_again = ct.continue_branch(fold_map(), np.array([0.6]), 0.45, 0.2, SETTINGS)
+    lower = ct.continue_branch(fold_map(), np.array([-0.3]), 0.1, 0.5, SETTINGS)
+    whole = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, -1.0, SETTINGS)
+    assert len(ct.merge_branches([upper, upper_again, lower])) == 2
+    merged = ct.merge_branches([upper, lower, whole])
+    assert len(merged) == 1 and merged[0] is whole
+
+
+def test_corrector_at_fixed_parameter() -> None:
+    result = ct.correct(logistic(), np.array([0.5]), 2.8, SETTINGS)
+    assert result.converged and result.x[0] == pytest.approx(1 - 1 / 2.8, abs=1e-12)
+    assert result.linearisations <= 2
