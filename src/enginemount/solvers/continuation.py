@@ -79,9 +79,10 @@ Resampling (:func:`resample`) and merging (:func:`merge_branches`)
     Every segment of converged neighbours whose parameters span a requested value gives one row:
     the orbit linearly interpolated along the segment and corrected by Newton at that fixed
     parameter, so each row is a true orbit (a branch that folds gives up to three rows at one
-    frequency). Branches from different starts are the same branch if their points coincide:
-    the median over the overlapping points of one branch of the max-norm distance to the
-    other branch's orbits interpolated at the same parameter is at most ``tolerance``.
+    frequency). Branches from different starts are the same branch if they have the same orbit at a
+    common parameter: a point of one against the other's orbits there (interpolated and
+    corrected at that parameter), within ``tolerance``; sameness is closed under chains (a
+    branch through a fold joins the upper and lower branches found separately).
 """
 
 from __future__ import annotations
@@ -806,36 +807,53 @@ def _interpolated(branch: Branch, value: float) -> list[np.ndarray]:
     return out
 
 
-def same_branch(first: Branch, second: Branch, tolerance: float) -> bool:
-    """True when the branches' orbits coincide (median distance within ``tolerance``, max norm)
-    over the points of one that lie in the other's parameter range; False without overlap."""
+def same_branch(first: Branch, second: Branch, tolerance: float, settings: ContinuationSettings | None = None) -> bool:
+    """True when the branches have the same orbit at a common parameter: a converged point of
+    one (the middle one of those in the other's parameter range) against the other's orbits
+    there (each segment spanning it, interpolated and corrected by Newton at that parameter
+    when the branch has its problem), within ``tolerance`` in the max norm. False without
+    overlap or for different period multiples."""
     if first.period_multiple != second.period_multiple:
         return False
     for a, b in ((first, second), (second, first)):
+        common = [p for p in a.points if p.converged and _interpolated(b, p.parameter)]
+        if not common:
+            continue
+        point = common[len(common) // 2]
         distances = []
-        for point in a.points:
-            if not point.converged:
-                continue
-            others = _interpolated(b, point.parameter)
-            if others:
-                distances.append(min(_norm(point.x - o) for o in others))
-        if distances:
-            return float(np.median(distances)) <= tolerance
+        for guess in _interpolated(b, point.parameter):
+            x = guess
+            if b.problem is not None:
+                result = _newton(b.problem, guess, point.parameter, settings or ContinuationSettings(), None, None)
+                if result.converged:
+                    x = result.x
+            distances.append(_norm(point.x - x))
+        return min(distances) <= tolerance
     return False
 
 
-def merge_branches(branches: Sequence[Branch], tolerance: float = 1e-4) -> list[Branch]:
-    """The distinct branches among ``branches`` (from different starts): of each group of
-    branches that are the same (:func:`same_branch`), the one with the longest arclength."""
-    distinct: list[Branch] = []
-    for branch in branches:
-        if not branch.points:
-            continue
-        for k, kept in enumerate(distinct):
-            if same_branch(kept, branch, tolerance):
-                if branch.points[-1].arclength > kept.points[-1].arclength:
-                    distinct[k] = branch
-                break
-        else:
-            distinct.append(branch)
-    return distinct
+def merge_branches(
+    branches: Sequence[Branch], tolerance: float = 1e-6, settings: ContinuationSettings | None = None
+) -> list[Branch]:
+    """The distinct branches among ``branches`` (from different starts). Branches that are the
+    same (:func:`same_branch`, directly or through a chain of others) form one group; each
+    group is represented by its branch of the longest arclength, in the order of first
+    appearance. Branches without points are dropped."""
+    kept = [b for b in branches if b.points]
+    group = list(range(len(kept)))
+
+    def root(i: int) -> int:
+        while group[i] != i:
+            i = group[i]
+        return i
+
+    for i in range(len(kept)):
+        for j in range(i):
+            if root(i) != root(j) and same_branch(kept[j], kept[i], tolerance, settings):
+                group[root(i)] = root(j)
+    best: dict[int, Branch] = {}
+    for i, branch in enumerate(kept):
+        r = root(i)
+        if r not in best or branch.points[-1].arclength > best[r].points[-1].arclength:
+            best[r] = branch
+    return [best[r] for r in sorted(best)]
