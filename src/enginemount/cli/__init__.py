@@ -4,7 +4,8 @@ One module per command group, each registering its commands on :data:`main`:
 :mod:`~enginemount.cli.params` (params, schema), :mod:`~enginemount.cli.vehicle` (modes,
 calibrate, simulate), :mod:`~enginemount.cli.linearise`, :mod:`~enginemount.cli.sweeps`
 (sweep road, sweep engine, mount-stiffness), :mod:`~enginemount.cli.reproduce`,
-:mod:`~enginemount.cli.tune_mount` and :mod:`~enginemount.cli.fit_mount`. The options several
+:mod:`~enginemount.cli.tune_mount`, :mod:`~enginemount.cli.fit_mount` and
+:mod:`~enginemount.cli.study` (study run, study schema). The options several
 commands share and their checks are in :mod:`~enginemount.cli.options`, progress bars in
 :mod:`~enginemount.cli.progress`, the simulated road in :mod:`~enginemount.cli.roads`.
 
@@ -14,7 +15,17 @@ non-zero exit status (2); points of a sweep whose solver failed are listed and g
 status 3, with the other points written.
 """
 
-from enginemount.cli import fit_mount, linearise, metrics, params, reproduce, sweeps, tune_mount, vehicle  # noqa: F401
+from enginemount.cli import (  # noqa: F401
+    fit_mount,
+    linearise,
+    metrics,
+    params,
+    reproduce,
+    study,
+    sweeps,
+    tune_mount,
+    vehicle,
+)
 from enginemount.cli.main import EXIT_POINTS_FAILED, EXIT_USER_ERROR, main
 
 __all__ = ["EXIT_POINTS_FAILED", "EXIT_USER_ERROR", "main"]
