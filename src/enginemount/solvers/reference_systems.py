@@ -70,6 +70,29 @@ class ReferenceSystem:
     n_outputs: int
 
 
+Packing = tuple[Callable[[float], np.ndarray], Callable[[float], float]]
+
+
+def _by_frequency(damping: float, stiffness: float, cubic: float, force: float) -> Packing:
+    def pack(w: float) -> np.ndarray:
+        return np.array([damping, stiffness, cubic, force, w])
+
+    def period(w: float) -> float:
+        return 2.0 * math.pi / w
+
+    return pack, period
+
+
+def _by_force(damping: float, stiffness: float, cubic: float, frequency: float) -> Packing:
+    def pack(f: float) -> np.ndarray:
+        return np.array([damping, stiffness, cubic, f, frequency])
+
+    def period(f: float) -> float:
+        return 2.0 * math.pi / frequency
+
+    return pack, period
+
+
 def duffing(
     damping: float,
     stiffness: float,
@@ -86,24 +109,11 @@ def duffing(
     ``scale``: the states' scales (x, x'), one number for both."""
     scales = np.ascontiguousarray(np.broadcast_to(np.asarray(scale, dtype=float), (2,)).copy())
     if parameter == "frequency":
-
-        def pack(w: float) -> np.ndarray:
-            return np.array([damping, stiffness, cubic, force, w])
-
-        def period(w: float) -> float:
-            return 2.0 * math.pi / w
-
+        pack, period = _by_frequency(damping, stiffness, cubic, force)
     elif parameter == "force":
         if frequency is None or not frequency > 0:
             raise InputError("duffing: continuation in force needs a positive frequency")
-        w_fixed = float(frequency)
-
-        def pack(f: float) -> np.ndarray:
-            return np.array([damping, stiffness, cubic, f, w_fixed])
-
-        def period(f: float) -> float:
-            return 2.0 * math.pi / w_fixed
-
+        pack, period = _by_force(damping, stiffness, cubic, float(frequency))
     else:
         raise InputError(f"duffing: parameter {parameter!r}: 'frequency' or 'force'")
     return ReferenceSystem(duffing_rhs, duffing_jac, duffing_output, pack, period, scales, 1, 2)
