@@ -22,6 +22,7 @@ from enginemount.cli import (  # noqa: F401
     params,
     reproduce,
     study,
+    study_sensitivity,
     sweeps,
     tune_mount,
     vehicle,

@@ -125,13 +125,14 @@ class Optimisation(StrictModel):
     def check_metrics(self, metrics: tuple[str, ...], source: str) -> None:
         """Every objective and constraint names a metric of the study (a ParameterError naming the field)."""
         problems = []
-        for kind, items in (("objectives", self.objectives), ("constraints", self.constraints)):
-            for k, item in enumerate(items):
-                if item.metric not in metrics:
-                    problems.append(
-                        f"optimisation.{kind}[{k}].metric = {item.metric!r}: not a metric of the study; its metrics: "
-                        f"{', '.join(metrics)}"
-                    )
+        named: list[tuple[str, int, str]] = [("objectives", k, o.metric) for k, o in enumerate(self.objectives)]
+        named += [("constraints", k, c.metric) for k, c in enumerate(self.constraints)]
+        for kind, k, metric in named:
+            if metric not in metrics:
+                problems.append(
+                    f"optimisation.{kind}[{k}].metric = {metric!r}: not a metric of the study; its metrics: "
+                    f"{', '.join(metrics)}"
+                )
         if problems:
             raise ParameterError(problems, source=source)
 

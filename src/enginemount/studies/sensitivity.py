@@ -315,3 +315,164 @@ def sensitivity_figure(result: SensitivityResult) -> Any:
 
 def _short(path: str, width: int = 28) -> str:
     return path if len(path) <= width else "..." + path[-(width - 3) :]
+
+
+# ---------------------------------------------------------------------------------------------
+# the analysis of a study folder
+
+#: The analysis each sampler was drawn for, and the samplers RBD-FAST reads honestly (independent
+#: points spread over the whole cube).
+NATIVE = {"saltelli": "sobol", "morris": "morris"}
+RBD_FAST_SAMPLERS = ("latin-hypercube", "sobol")
+
+
+def choose_method(sampler: Mapping[str, Any], requested: str | None) -> str:
+    """The analysis for a study sampled by ``sampler`` (its ``[sampler]`` table): ``requested``
+    if the sample supports it, else the sampler's own; an InputError saying what would."""
+    kind = str(sampler.get("kind", ""))
+    if kind == "optuna":
+        raise InputError(
+            "DIR holds an optimisation: its trials were chosen by the optimiser, not sampled, so no sensitivity "
+            "index can be read from them; run a study sampled with saltelli or morris (study run)"
+        )
+    if requested is not None and requested not in METHODS:
+        raise InputError(f"--method = {requested!r}: not one of {', '.join(METHODS)}")
+    hint = "sample the study with sampler.kind = 'saltelli' for Sobol indices or 'morris' for Morris screening" + (
+        ", or ask for --method rbd-fast (first-order indices from this sample)" if kind in RBD_FAST_SAMPLERS else ""
+    )
+    if requested is None:
+        if kind in NATIVE:
+            return NATIVE[kind]
+        raise InputError(f"sampler.kind = {kind!r}: supports no sensitivity analysis by itself; {hint}")
+    if requested == "rbd-fast":
+        if kind not in RBD_FAST_SAMPLERS:
+            raise InputError(
+                f"--method rbd-fast: needs independent points spread over the cube (sampler.kind latin-hypercube or "
+                f"sobol); this study's sampler is {kind!r}"
+                + (f", whose own analysis is {NATIVE[kind]} (leave --method out)" if kind in NATIVE else "")
+            )
+        return requested
+    if NATIVE.get(kind) != requested:
+        wanted = "Sobol indices" if requested == "sobol" else "Morris screening"
+        need = "saltelli" if requested == "sobol" else "morris"
+        raise InputError(
+            f"--method {requested}: {wanted} need a study sampled with sampler.kind = {need!r}; this study's sampler "
+            f"is {kind!r}; {hint}"
+        )
+    return requested
+
+
+def analyse_study(
+    directory: str | Path,
+    method: str | None = None,
+    metrics: Sequence[str] | None = None,
+    seed: int = 0,
+    num_resamples: int = NUM_RESAMPLES,
+) -> SensitivityResult:
+    """The sensitivity of a study folder's metrics (module docstring).
+
+    ``method`` None takes the sampler's own analysis; ``metrics`` None takes every metric.
+
+    Raises
+    ------
+    InputError
+        The folder is not a study, the sampler does not support the method, a metric is not
+        the study's, or designs are not yet computed (a Sobol analysis; resume the study).
+    IncompleteStudyError
+        A Sobol analysis of a study with failed designs (named), or a Morris analysis left with
+        fewer than two whole trajectories.
+    """
+    from enginemount.studies.folder_reader import read_study_folder
+
+    folder = read_study_folder(directory)
+    chosen = choose_method(folder.sampler, method)
+    wanted = tuple(metrics) if metrics else folder.metrics
+    unknown = [m for m in wanted if m not in folder.metrics]
+    if unknown:
+        raise InputError(
+            f"--metric = {unknown[0]!r}: not a metric of the study; its metrics: {', '.join(folder.metrics)}"
+        )
+    problem = Problem(folder.variables, ((0.0, 1.0),) * len(folder.variables))
+    Y = folder.metric_matrix(wanted)
+    unusable = [d for k, d in enumerate(folder.designs) if folder.status[k] != 1 or not np.all(np.isfinite(Y[k]))]
+    missing = set(folder.missing)
+    failed = [d for d in unusable if d not in missing]
+    sampler = folder.sampler
+    if chosen == "sobol":
+        if missing:
+            raise InputError(
+                f"sobol: {len(missing)} design(s) of {len(folder.designs)} not computed yet "
+                f"({_names(sorted(missing))}); Sobol indices need the whole Saltelli sample: complete it with "
+                "enginemount study run SPEC --out DIR --resume"
+            )
+        if failed:
+            raise IncompleteStudyError(
+                f"sobol: {len(failed)} design(s) failed or have no value of a metric ({_names(failed)}); Sobol "
+                "indices need the whole Saltelli sample (no design can be left out): fix or narrow the variables "
+                "and run the study again",
+                failed=failed,
+            )
+        return sobol_indices(
+            problem,
+            {m: Y[:, j] for j, m in enumerate(wanted)},
+            calc_second_order=bool(sampler.get("second_order", True)),
+            seed=seed,
+            num_resamples=num_resamples,
+        )
+    bad = set(unusable)
+    if chosen == "morris":
+        size = len(folder.variables) + 1
+        keep: list[int] = []
+        dropped: list[str] = []
+        for start in range(0, len(folder.designs), size):
+            members = folder.designs[start : start + size]
+            if bad.intersection(members):
+                dropped.extend(members)
+            else:
+                keep.extend(range(start, start + size))
+        trajectories = len(keep) // size
+        if trajectories < 2:
+            raise IncompleteStudyError(
+                f"morris: {trajectories} whole trajectory left of {len(folder.designs) // size} (designs failed or not "
+                f"computed: {_names(sorted(bad))}); at least 2 are needed",
+                failed=failed,
+                missing=sorted(missing),
+            )
+        levels = sampler.get("levels")
+        result = morris_indices(
+            problem,
+            folder.unit[np.array(keep, dtype=int)],
+            {m: Y[np.array(keep, dtype=int), j] for j, m in enumerate(wanted)},
+            num_levels=int(levels) if isinstance(levels, int) else 4,
+            seed=seed,
+            num_resamples=num_resamples,
+        )
+        return _left_out(result, dropped)
+    rows = np.array([k for k, d in enumerate(folder.designs) if d not in bad], dtype=int)
+    result = rbd_fast_indices(
+        problem, folder.unit[rows], {m: Y[rows, j] for j, m in enumerate(wanted)}, seed=seed,
+        num_resamples=num_resamples,
+    )  # fmt: skip
+    return _left_out(result, [d for d in folder.designs if d in bad])
+
+
+def _left_out(result: SensitivityResult, designs: Sequence[str]) -> SensitivityResult:
+    from dataclasses import replace
+
+    return replace(result, left_out=tuple(designs))
+
+
+def _names(designs: Sequence[str], shown: int = 12) -> str:
+    names = list(designs)
+    if len(names) <= shown:
+        return ", ".join(names)
+    return ", ".join(names[:shown]) + f" and {len(names) - shown} more"
+
+
+def write_outputs(result: SensitivityResult, directory: str | Path) -> tuple[Path, Path]:
+    """``DIR/sensitivity.csv`` and ``DIR/sensitivity.png``; their paths."""
+    folder = Path(directory)
+    table, chart = folder / "sensitivity.csv", folder / "sensitivity.png"
+    result.write_csv(table)
+    bar_chart(result, chart)
+    return table, chart
