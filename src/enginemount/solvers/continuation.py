@@ -88,6 +88,7 @@ Resampling (:func:`resample`) and merging (:func:`merge_branches`)
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Protocol
@@ -227,25 +228,39 @@ class _Solver:
     """A factored matrix and Broyden's good rank-1 updates of its inverse (Sherman-Morrison)."""
 
     def __init__(self, matrix: np.ndarray) -> None:
-        self.matrix = matrix
-        with np.errstate(all="ignore"):
+        if not np.all(np.isfinite(matrix)):
+            raise np.linalg.LinAlgError("matrix not finite")
+        self.svd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
             self.lu = scipy.linalg.lu_factor(matrix, check_finite=False)
-        if not np.all(np.isfinite(self.lu[0])) or np.any(np.diag(self.lu[0]) == 0.0):
-            raise np.linalg.LinAlgError("singular matrix")
+        pivots = np.abs(np.diag(self.lu[0]))
+        if not pivots.size or pivots.min() <= 1e-13 * pivots.max():
+            # (nearly) singular, e.g. a neutral direction of the orbit: the minimum-norm
+            # solution of the pseudo-inverse, singular values below 1e-12 of the largest dropped
+            u, sv, vt = np.linalg.svd(matrix)
+            inverse = np.where(sv > 1e-12 * sv[0], 1.0 / np.where(sv > 0, sv, 1.0), 0.0)
+            self.svd = (u, inverse, vt)
         self.a: list[np.ndarray] = []
         self.b: list[np.ndarray] = []
 
+    def _base(self, z: np.ndarray, transposed: bool) -> np.ndarray:
+        if self.svd is not None:
+            u, inverse, vt = self.svd
+            return np.asarray(u @ (inverse * (vt @ z)) if transposed else vt.T @ (inverse * (u.T @ z)))
+        return np.asarray(scipy.linalg.lu_solve(self.lu, z, trans=int(transposed), check_finite=False))
+
     def solve(self, z: np.ndarray) -> np.ndarray:
-        out = scipy.linalg.lu_solve(self.lu, z, check_finite=False)
+        out = self._base(z, False)
         for a, b in zip(self.a, self.b, strict=True):
             out = out + a * (b @ z)
-        return np.asarray(out)
+        return out
 
     def solve_transposed(self, z: np.ndarray) -> np.ndarray:
-        out = scipy.linalg.lu_solve(self.lu, z, trans=1, check_finite=False)
+        out = self._base(z, True)
         for a, b in zip(self.a, self.b, strict=True):
             out = out + b * (a @ z)
-        return np.asarray(out)
+        return out
 
     def update(self, s: np.ndarray, y: np.ndarray) -> None:
         """After the step s changed the residual by y: H+ = H + (s - H y) s^T H / (s^T H y)."""

@@ -1,0 +1,146 @@
+"""Harmonic balance on the default vehicle with hydraulic mounts: accuracy and cost against H.
+
+By hand, not in the tests (issue 10, docs/periodic-orbits.md, "Harmonic balance"):
+
+    python benchmarks/hb_convergence.py [--frequencies 2,10,25] [--harmonics 8,16,32,64]
+
+For each road frequency (5 mm sine, in phase under every wheel) the reference is time marching
+to the periodic steady state (``RoadSweep.steady_state_run``) with tight settings (rtol 1e-9,
+steady-state tolerance 1e-8, 512 samples per period). Harmonic balance with H harmonics then
+solves the orbit by Newton (chord/Broyden, :func:`enginemount.solvers.continuation.correct`,
+tolerance 1e-9 on the scaled residual):
+
+- from the reference orbit projected onto the H harmonics ("warm": how far HB's own orbit lies
+  from the truth, and the cost of a Newton iteration), and
+- from the HB orbit at 0.98 f (a continuation step of 2 %: the cost of a converged point).
+
+Printed per (f, H): the largest relative error of the first-harmonic amplitude over the outputs
+that matter (13 DOF motions, the transmitted force, the mount forces; relative to each output's
+first-harmonic amplitude, outputs below 1e-3 of the largest of their kind skipped), the error of
+engine_z alone, the wall time of one residual, of one linearisation (Jacobian through the AFT)
+and of one dense LU factorisation, and the iterations and wall time of the 2 % step.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from enginemount.analyses.vehicle_sweeps import RoadSweep, SweepSettings
+from enginemount.model import kernels
+from enginemount.model import vehicle as vm
+from enginemount.params.loading import load_vehicle
+from enginemount.solvers import continuation as ct
+from enginemount.solvers import harmonic_balance as hb
+from enginemount.solvers.periodic import SteadyStateSettings
+
+AMPLITUDE = 5e-3
+
+
+@dataclass(frozen=True)
+class RoadSystem:
+    rhs: Any
+    jac: Any
+    pack: Any
+    period: Any
+    scale: np.ndarray
+
+
+def road_system(model: vm.VehicleModel, frequency: float) -> RoadSystem:
+    def pack(f: float) -> np.ndarray:
+        return vm.pack(model, vm.Inputs(engine_speed=None, road=vm.SineInput(AMPLITUDE, f, (0.0, 0.0, 0.0, 0.0))))
+
+    scale = vm.state_scales(model, displacement=AMPLITUDE, speed=AMPLITUDE * 2 * math.pi * frequency)
+    return RoadSystem(vm.rhs, vm.jac, pack, lambda f: 1.0 / f, np.ascontiguousarray(scale))
+
+
+def hb_outputs(problem: hb.HarmonicBalanceProblem, x: np.ndarray, frequency: float, count: int) -> np.ndarray:
+    _, states = problem.states(x, frequency)
+    return kernels.evaluate_outputs(states, problem.system.pack(frequency), count)
+
+
+def relative_errors(amplitudes: np.ndarray, reference: np.ndarray, names: list[str]) -> tuple[float, float]:
+    keep = reference > 1e-3 * np.max(reference)
+    # per kind: forces against forces, motions against motions (units differ)
+    errors = np.abs(amplitudes - reference) / np.where(reference > 0, reference, 1.0)
+    force = np.array(["force" in n for n in names])
+    for kind in (force, ~force):
+        if kind.any():
+            keep &= ~kind | (reference > 1e-3 * np.max(reference[kind]))
+    engine_z = names.index("engine_z")
+    return float(np.max(errors[keep])), float(errors[engine_z])
+
+
+def timed(fn: Any, *args: Any, repeat: int = 3) -> float:
+    """The best of ``repeat`` wall times of fn(*args) [s]."""
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn(*args)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frequencies", default="2,10,25")
+    parser.add_argument("--harmonics", default="8,16,32,64")
+    args = parser.parse_args()
+    frequencies = [float(v) for v in args.frequencies.split(",")]
+    harmonics = [int(v) for v in args.harmonics.split(",")]
+    model = vm.build_model(load_vehicle("paper").model, mounts="hydraulic")
+    names = list(vm.output_names(model))
+    n_outputs = len(names)
+    tight = SteadyStateSettings(rtol=1e-9, atol=1e-11, tolerance=1e-8, samples_per_period=512, max_periods=20000)
+    sweep = RoadSweep({"hydraulic": model}, SweepSettings(steady_state=tight), AMPLITUDE, "in-phase", None)
+    newton = ct.ContinuationSettings(tolerance=1e-9, max_iterations=30)
+    print(f"{'f Hz':>5} {'H':>3} {'n':>5} {'max err':>9} {'z err':>9} {'resid s':>8} {'lin s':>7} {'LU s':>7}"
+          f" {'warm it':>7} {'step it':>7} {'step lin':>8} {'step s':>7} conv")  # fmt: skip
+    for f in frequencies:
+        t0 = time.perf_counter()
+        run = sweep.steady_state_run(("hydraulic", f))
+        response = run.run()
+        t_ref = time.perf_counter() - t0
+        assert response.converged, response.message
+        q = response.period_multiple
+        spp = tight.samples_per_period
+        states = np.ascontiguousarray(response.states[: spp * q])  # one response period
+        outputs = kernels.evaluate_outputs(states, run.parameters, n_outputs)
+        # the forcing frequency's harmonic: bin q of a window of q periods
+        reference = np.abs(np.fft.rfft(outputs, axis=0)[q]) * 2.0 / outputs.shape[0]
+        print(f"# {f:g} Hz: time-marching reference {t_ref:.1f} s, {response.periods} periods, period {q} T")
+        system = road_system(model, f)
+        for h in harmonics:
+            samples = hb.default_samples(h)
+            problem = hb.HarmonicBalanceProblem(system, h * q, multiple=q, samples=samples * q)
+            x0 = problem.project(np.ascontiguousarray(states[:: spp // samples]))
+            t_res = timed(problem.residual, x0, f)
+            t_lin = timed(problem.linearise, x0, f)
+            lin = problem.linearise(x0, f)
+            t_lu = timed(ct._Solver, lin.jacobian)
+            warm = ct.correct(problem, x0, f, newton, lin)
+            hb_out = hb_outputs(problem, warm.x, f, n_outputs)
+            amplitudes = np.abs(np.fft.rfft(hb_out, axis=0)[q]) * 2.0 / hb_out.shape[0]
+            err, err_z = relative_errors(amplitudes, reference, names)
+            # a continuation-like step: from the orbit at 0.98 f
+            before = ct.correct(problem, x0, 0.98 * f, newton, lin)
+            t1 = time.perf_counter()
+            calls = problem.linearisations
+            stepped = ct.correct(problem, before.x, f, newton)
+            t_step = time.perf_counter() - t1
+            print(
+                f"{f:5g} {h:3d} {problem.dimension:5d} {err:9.2e} {err_z:9.2e} {t_res:8.4f} {t_lin:7.3f} {t_lu:7.3f}"
+                f" {warm.iterations:7d} {stepped.iterations:7d} {problem.linearisations - calls:8d} {t_step:7.2f}"
+                f" {warm.converged and stepped.converged}",
+                flush=True,
+            )
+            del lin
+
+
+if __name__ == "__main__":
+    main()
