@@ -14,6 +14,10 @@ tolerance 1e-9 on the scaled residual):
   from the truth, and the cost of a Newton iteration), and
 - from the HB orbit at 0.98 f (a continuation step of 2 %: the cost of a converged point).
 
+The hydraulic mounts conserve C1 P1 + C2 P2 - A_p X_e (one per mount; zero from rest), which
+makes the HB Jacobian singular; the invariants are found from the reference orbit
+(:func:`enginemount.solvers.harmonic_balance.conserved_quantities`) and pinned at zero.
+
 Printed per (f, H): the largest relative error of the first-harmonic amplitude over the outputs
 that matter (13 DOF motions, the transmitted force, the mount forces; relative to each output's
 first-harmonic amplitude, outputs below 1e-3 of the largest of their kind skipped), the error of
@@ -113,11 +117,14 @@ def main() -> None:
         outputs = kernels.evaluate_outputs(states, run.parameters, n_outputs)
         # the forcing frequency's harmonic: bin q of a window of q periods
         reference = np.abs(np.fft.rfft(outputs, axis=0)[q]) * 2.0 / outputs.shape[0]
-        print(f"# {f:g} Hz: time-marching reference {t_ref:.1f} s, {response.periods} periods, period {q} T")
+        print(f"# {f:g} Hz: time-marching reference {t_ref:.1f} s, {response.periods} periods, period {q} T,"
+              f" {response.steps} steps")  # fmt: skip
         system = road_system(model, f)
+        times = np.arange(spp * q) / (spp * f)
+        invariants = hb.conserved_quantities(system, f, states, times)  # one per mount: C1 P1 + C2 P2 - A_p X_e
         for h in harmonics:
             samples = hb.default_samples(h)
-            problem = hb.HarmonicBalanceProblem(system, h * q, multiple=q, samples=samples * q)
+            problem = hb.HarmonicBalanceProblem(system, h * q, multiple=q, samples=samples * q, invariants=invariants)
             x0 = problem.project(np.ascontiguousarray(states[:: spp // samples]))
             t_res = timed(problem.residual, x0, f)
             t_lin = timed(problem.linearise, x0, f)

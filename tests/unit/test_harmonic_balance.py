@@ -69,3 +69,50 @@ def test_residual_vanishes_on_the_exact_linear_response() -> None:
 def test_too_few_samples_for_the_harmonics_is_refused() -> None:
     with pytest.raises(ValueError, match="samples"):
         hb.HarmonicBalanceProblem(rs.duffing(0.1, 1.0, 1.0, 1.0), 4, samples=8)
+
+
+def test_a_linear_invariant_is_found_and_pinned() -> None:
+    """x'' + 0.1 x' + x + x^3 = 0.2 cos t with a third state w' = -x': x + w is conserved, so the
+    orbits form a family (any mean of x + w) and dR/dx is singular until the invariant is pinned."""
+    from numba import njit
+
+    from enginemount.solvers.rosenbrock import JAC_SIGNATURE, RHS_SIGNATURE
+
+    @njit(RHS_SIGNATURE)
+    def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
+        dydt[0] = y[1]
+        dydt[1] = 0.2 * math.cos(p[0] * t) - 0.1 * y[1] - y[0] - y[0] ** 3
+        dydt[2] = -y[1]
+
+    @njit(JAC_SIGNATURE)
+    def jac(t: float, y: np.ndarray, p: np.ndarray, j: np.ndarray) -> None:
+        j[:] = 0.0
+        j[0, 1] = 1.0
+        j[1, 0] = -1.0 - 3.0 * y[0] ** 2
+        j[1, 1] = -0.1
+        j[2, 1] = -1.0
+
+    system = rs.ReferenceSystem(
+        rhs, jac, None, lambda w: np.array([w]), lambda w: 2 * math.pi / w, np.array([1.0, 2.0, 0.5]), 1, 3
+    )
+    tau = np.linspace(0, 2 * math.pi, 32, endpoint=False)
+    states = np.column_stack([np.cos(tau), -np.sin(tau), 0.3 - np.cos(tau)])
+    c = hb.conserved_quantities(system, 1.0, states, tau)
+    assert c.shape == (1, 3)
+    np.testing.assert_allclose(c[0] / c[0, 0], [1.0, 0.0, 1.0], atol=1e-12)
+    free = hb.HarmonicBalanceProblem(system, 5)
+    x0 = np.zeros(free.dimension)
+    singular = np.linalg.svd(free.linearise(x0, 0.5).jacobian, compute_uv=False)
+    assert singular[-1] < 1e-12 * singular[0]
+    pinned = hb.HarmonicBalanceProblem(system, 5, invariants=c, invariant_values=np.array([0.7 * c[0, 0]]))
+    singular = np.linalg.svd(pinned.linearise(x0, 0.5).jacobian, compute_uv=False)
+    assert singular[-1] > 1e-3 * singular[0]
+    lin = pinned.linearise(x0, 0.5)
+    fd = fd_jacobian(pinned, x0 + 0.1, 0.5)
+    np.testing.assert_allclose(pinned.linearise(x0 + 0.1, 0.5).jacobian, fd, atol=1e-7)
+    from enginemount.solvers import continuation as ct
+
+    result = ct.correct(pinned, x0, 0.5, ct.ContinuationSettings(tolerance=1e-11), lin)
+    assert result.converged
+    mean = pinned.coefficients(result.x)[0] * pinned.scale
+    assert mean[0] + mean[2] == pytest.approx(0.7, abs=1e-10)

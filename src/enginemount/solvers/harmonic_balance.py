@@ -51,6 +51,17 @@ Parameter derivative
     lambda through p(lambda) and t_j = tau_j / Omega, is a central difference of the AFT
     forcing with ``pack``: a problem knows its forcing only as compiled code.
 
+Linear invariants
+    A system may conserve linear combinations c^T y (c^T f(t, y) = 0 for all t, y): on the
+    hydraulic mount C1 P1 + C2 P2 - A_p X_e, from eqs. (1) + (2) of docs/model.md section 6.1,
+    one per mount. Its orbits then form a family along which the value of c^T y (set by the start
+    of a time-marching run: zero from rest) is free, and dR/dx is singular (one zero singular
+    value per invariant, in the mean's block; shooting's monodromy has a multiplier 1 per
+    invariant for the same reason). ``invariants`` (rows c in y-coordinates, from
+    :func:`conserved_quantities`) and their ``invariant_values`` pin the family: with Q the
+    orthonormalised rows c * scale, the mean's rows become R_0 + Q^T (Q a_0 - v) (their
+    component along Q is identically zero otherwise), which makes dR/dx regular.
+
 Floquet multipliers (stability)
     ``multipliers="none"`` (the default) returns None: the caller judges stability from a
     monodromy matrix started on the orbit (shooting's variational equations), the robust
@@ -131,12 +142,34 @@ def default_samples(harmonics: int) -> int:
     return 1 << max(3, math.ceil(math.log2(4 * (harmonics + 1))))
 
 
+def conserved_quantities(
+    system: PeriodicSystem, parameter: float, states: np.ndarray, times: np.ndarray, tolerance: float = 1e-12
+) -> np.ndarray:
+    """Rows c (y-coordinates, unit norm in scaled coordinates) with c^T f = 0 and c^T J = 0 at
+    every given (time, state): the left null space of [J_1 ... J_N, f_1 ... f_N] (scaled),
+    singular values below ``tolerance`` of the largest. Give states that exercise the
+    nonlinearities (an orbit's samples), so that no combination is null by accident."""
+    scale = np.ascontiguousarray(system.scale, dtype=float)
+    p = np.ascontiguousarray(system.pack(parameter), dtype=np.float64)
+    z = np.ascontiguousarray(np.asarray(states, dtype=float) / scale)
+    g = np.empty_like(z)
+    jz = np.empty((z.shape[0], z.shape[1], z.shape[1]))
+    sample_system(system.rhs, system.jac, np.ascontiguousarray(times, dtype=float), z, p, scale, g, jz, 1)
+    stacked = np.hstack([jz.transpose(1, 0, 2).reshape(z.shape[1], -1), g.T])
+    u, sv, _ = np.linalg.svd(stacked, full_matrices=True)
+    sv = np.concatenate([sv, np.zeros(u.shape[1] - sv.size)])
+    null = u[:, sv <= tolerance * sv[0]].T
+    return np.asarray(null / scale)
+
+
 class HarmonicBalanceProblem:
     """The continuation protocol (:mod:`enginemount.solvers.continuation`) by harmonic balance.
 
     ``multiple`` is q (the orbit spans q forcing periods); ``samples`` N (default
     :func:`default_samples`); ``multipliers``: ``"none"`` or ``"hill"`` (module docstring);
-    ``floquet``: a callable (y(0), parameter) -> multipliers used instead. Counters
+    ``floquet``: a callable (y(0), parameter) -> multipliers used instead; ``invariants`` and
+    ``invariant_values`` (default zero): conserved linear combinations pinned (module
+    docstring). Counters
     ``residuals`` and ``linearisations`` are kept for the benchmarks.
     """
 
@@ -150,6 +183,8 @@ class HarmonicBalanceProblem:
         multipliers: Literal["none", "hill"] = "none",
         floquet: Callable[[np.ndarray, float], np.ndarray] | None = None,
         parameter_step: float = 1e-6,
+        invariants: np.ndarray | None = None,
+        invariant_values: np.ndarray | None = None,
     ) -> None:
         if harmonics < 1 or multiple < 1:
             raise InputError(f"harmonic balance: harmonics {harmonics} and multiple {multiple} must be >= 1")
@@ -170,6 +205,14 @@ class HarmonicBalanceProblem:
         self.tau = 2.0 * math.pi * np.arange(self.samples) / self.samples
         self.residuals = 0
         self.linearisations = 0
+        self.invariants = None if invariants is None else np.atleast_2d(np.asarray(invariants, dtype=float))
+        self.invariant_values = invariant_values
+        self._pin: tuple[np.ndarray, np.ndarray] | None = None
+        if self.invariants is not None and self.invariants.size:
+            values = np.zeros(len(self.invariants)) if invariant_values is None else np.asarray(invariant_values)
+            # rows c * scale = L Q (Q orthonormal rows): c^T y = v  <=>  Q z = L^-1 v
+            q, r = np.linalg.qr((self.invariants * self.scale).T)
+            self._pin = (np.ascontiguousarray(q.T), np.linalg.solve(r.T, values))
 
     # ------------------------------------------------------------------ transforms
     def coefficients(self, x: np.ndarray) -> np.ndarray:
@@ -228,7 +271,11 @@ class HarmonicBalanceProblem:
     def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
         self.residuals += 1
         omega = self.fundamental(parameter)
-        return np.asarray((self.derivative_operator(x) - self.forcing(x, parameter) / omega).ravel())
+        out = self.derivative_operator(x) - self.forcing(x, parameter) / omega
+        if self._pin is not None:
+            q, v = self._pin
+            out[0] += q.T @ (q @ self.coefficients(x)[0] - v)
+        return np.asarray(out.ravel())
 
     def aft_jacobian(self, jz: np.ndarray) -> np.ndarray:
         """dG/dx from the sampled Jacobians jz (N, n, n): the (n (2H+1))^2 matrix."""
@@ -268,6 +315,8 @@ class HarmonicBalanceProblem:
         if not np.all(np.isfinite(jz)):
             raise SolverFailure(f"harmonic balance at {parameter:.6g}: the Jacobian is not finite")
         jacobian = self.derivative_matrix() - self.aft_jacobian(jz) / omega
+        if self._pin is not None:
+            jacobian[: self.n, : self.n] += self._pin[0].T @ self._pin[0]
         delta = self.parameter_step * max(1.0, abs(parameter))
         omega_rate = (self.fundamental(parameter + delta) - self.fundamental(parameter - delta)) / (2.0 * delta)
         forcing_rate = (self.forcing(x, parameter + delta) - self.forcing(x, parameter - delta)) / (2.0 * delta)
@@ -285,6 +334,7 @@ class HarmonicBalanceProblem:
         return HarmonicBalanceProblem(
             self.system, 2 * self.harmonics, multiple=2 * self.multiple, samples=2 * self.samples,
             multipliers=self.multipliers, floquet=self.floquet, parameter_step=self.parameter_step,
+            invariants=self.invariants, invariant_values=self.invariant_values,
         )  # fmt: skip
 
     # ------------------------------------------------------------------ results
