@@ -18,7 +18,7 @@ from click.testing import CliRunner
 from enginemount.analyses.findings import ENGINE_MOTION
 from enginemount.cli import main
 
-CSV_COLUMNS = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit"]
+CSV_COLUMNS = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit", "branch", "stable"]
 ENGINE_DOFS = ("engine_x", "engine_y", "engine_z", "engine_rx", "engine_ry", "engine_rz")
 
 
@@ -43,6 +43,8 @@ def test_sweep_road_writes_files(tmp_path: Path) -> None:
     quantities = {r["quantity"] for r in rows}
     assert {"engine_z", "wheel_rr", "transmitted_force_z", "force_right_x", "force_left_z"} <= quantities
     assert len(rows) == 2 * 4 * (13 + 1 + 9)
+    # time marching: one branch, and the orbit it settles on attracts (stable)
+    assert {(r["branch"], r["stable"]) for r in rows} == {("0", "true")}
     for number in range(5, 11):
         assert list(out.glob(f"fig{number:02d}_*.png"))
 
@@ -65,7 +67,12 @@ def test_sweep_linear_and_engine(tmp_path: Path) -> None:
             "quantity",
             "amplitude",
             "unit",
+            "branch",
+            "stable",
         ]
+    with (tmp_path / "l" / "sweep.csv").open() as handle:
+        # the linear method says nothing of the nonlinear orbit's stability
+        assert {(r["branch"], r["stable"]) for r in csv.DictReader(handle)} == {("0", "")}
 
 
 def test_failed_points_are_kept_missing_and_reported(tmp_path: Path) -> None:

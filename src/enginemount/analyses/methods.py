@@ -13,6 +13,10 @@ Methods registered by name (:func:`names`, :func:`get`):
 ``time``
     Time marching to a periodic steady state (:func:`~enginemount.solvers.periodic.run_steady_state`),
     each point from its own start; independent points, run in parallel.
+``continuation``
+    Shooting and pseudo-arclength continuation along each branch of points
+    (:mod:`enginemount.analyses.continuation_method`): every periodic orbit the starts reach,
+    with its branch and Floquet stability; sequential (a task is a branch).
 ``linear``
     The model linearised about its static equilibrium (:func:`enginemount.model.linear.linearise`)
     solved in the frequency domain, Y = C (i w I - A)^-1 B U per harmonic (D = 0); cheap, so
@@ -40,7 +44,7 @@ as started from rest.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -160,7 +164,8 @@ class TimeMarching:
             except Exception as exc:  # a failed point is reported, the sweep goes on
                 record, response = PointRecord.failure(f"{type(exc).__name__}: {exc}"), None
             previous = response.final_state if record.ok and response is not None else None
-            yield record
+            # an orbit time marching settles on attracts its neighbours: it is stable
+            yield replace(record, stable=True) if record.ok else record
 
 
 @dataclass(frozen=True)
@@ -211,3 +216,12 @@ def get(name: str) -> Method:
 
 register(TIME)
 register(LINEAR)
+
+
+def _register_continuation() -> None:
+    from enginemount.analyses.continuation_method import CONTINUATION
+
+    register(CONTINUATION)
+
+
+_register_continuation()

@@ -15,7 +15,10 @@ JSON form
      "re": [[...], ...] | null, "im": [[...], ...] | null, "spectrum": [[...], ...] | null}
 
 ``re`` and ``im`` are the real and imaginary parts of the harmonics (outputs x harmonics),
-``spectrum`` the amplitudes at the half orders (outputs x 4) or null. Floats are written by
+``spectrum`` the amplitudes at the half orders (outputs x 4) or null. A record may also carry
+``"branch"`` (int), ``"stable"`` (bool or null) and ``"orbits"`` (a list of
+``{"branch", "stable", "re", "im", "mu_re", "mu_im"}``, every periodic orbit found at the point,
+:class:`OrbitRow`); a record without them is branch 0 of unknown stability with no orbit list. Floats are written by
 ``repr`` (NaN as ``NaN``), so a record read back is bit for bit the one written. This is the
 form the stores of earlier versions hold, so they resume unchanged.
 """
@@ -30,6 +33,59 @@ import numpy as np
 
 #: A point's name within its sweep: a tuple of strings and floats.
 Key = tuple[Hashable, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class OrbitRow:
+    """One periodic orbit at a point, on one branch (the continuation method finds several).
+
+    Attributes
+    ----------
+    branch
+        The branch's number (:mod:`enginemount.analyses.continuation_method`).
+    stable
+        Its stability from the Floquet multipliers, None if unknown.
+    harmonics
+        Complex harmonics of every output (outputs x harmonics), as a record's.
+    multipliers
+        Floquet multipliers of the branch's continuation point nearest the point, or None.
+    """
+
+    branch: int
+    stable: bool | None
+    harmonics: np.ndarray | None
+    multipliers: np.ndarray | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        h, mu = self.harmonics, self.multipliers
+        return {
+            "branch": int(self.branch),
+            "stable": None if self.stable is None else bool(self.stable),
+            "re": None if h is None else h.real.tolist(),
+            "im": None if h is None else h.imag.tolist(),
+            "mu_re": None if mu is None else np.real(mu).tolist(),
+            "mu_im": None if mu is None else np.imag(mu).tolist(),
+        }
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]) -> OrbitRow:
+        stable = data.get("stable")
+        return cls(
+            int(data["branch"]), None if stable is None else bool(stable),
+            _complex(data.get("re"), data.get("im")), _complex(data.get("mu_re"), data.get("mu_im")),
+        )  # fmt: skip
+
+
+def _complex(re: Any, im: Any) -> np.ndarray | None:
+    """A complex array from its parts, part by part (re + 1j * im would turn -0.0 and inf into
+    others), or None."""
+    if re is None or im is None:
+        return None
+    real = np.array(re, dtype=float)
+    out = np.empty(real.shape, dtype=complex)
+    out.real = real
+    out.imag = np.array(im, dtype=float)
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,6 +112,10 @@ class PointRecord:
     spectrum
         Amplitudes at the half orders 1/2, 3/2, 5/2, 7/2 of the excitation, shape (outputs,
         4), where the analysed window spans an even number of excitation periods; else None.
+    branch, stable
+        The branch of this orbit and its stability (None: unknown); see :class:`OrbitRow`.
+    orbits
+        Every periodic orbit found at the point (this one among them), or empty.
     """
 
     ok: bool
@@ -65,6 +125,9 @@ class PointRecord:
     steps: int
     harmonics: np.ndarray | None
     spectrum: np.ndarray | None = None
+    branch: int = 0
+    stable: bool | None = None
+    orbits: tuple[OrbitRow, ...] = ()
 
     @classmethod
     def failure(cls, message: str) -> PointRecord:
@@ -79,6 +142,13 @@ class PointRecord:
     def to_json(self) -> dict[str, Any]:
         """The JSON-serialisable form (module docstring)."""
         h = self.harmonics
+        extra: dict[str, Any] = {}
+        if self.branch or self.stable is not None or self.orbits:
+            extra = {
+                "branch": int(self.branch),
+                "stable": None if self.stable is None else bool(self.stable),
+                "orbits": [o.to_json() for o in self.orbits],
+            }
         return {
             "ok": bool(self.ok),
             "message": self.message,
@@ -88,25 +158,23 @@ class PointRecord:
             "re": None if h is None else h.real.tolist(),
             "im": None if h is None else h.imag.tolist(),
             "spectrum": None if self.spectrum is None else np.asarray(self.spectrum, dtype=float).tolist(),
+            **extra,
         }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> PointRecord:
         """A record from its JSON form (other keys, such as the store's ``"key"``, are ignored)."""
-        re, im = data.get("re"), data.get("im")
-        harmonics = None
-        if re is not None and im is not None:
-            real = np.array(re, dtype=float)
-            harmonics = np.empty(real.shape, dtype=complex)
-            harmonics.real = real  # part by part: re + 1j * im would turn -0.0 and inf into others
-            harmonics.imag = np.array(im, dtype=float)
         spectrum = data.get("spectrum")
+        stable = data.get("stable")
         return cls(
             ok=bool(data["ok"]),
             message=str(data.get("message", "")),
             periods=int(data["periods"]),
             period_multiple=int(data["period_multiple"]),
             steps=int(data.get("steps", 0)),
-            harmonics=harmonics,
+            harmonics=_complex(data.get("re"), data.get("im")),
             spectrum=None if spectrum is None else np.array(spectrum, dtype=float),
+            branch=int(data.get("branch", 0)),
+            stable=None if stable is None else bool(stable),
+            orbits=tuple(OrbitRow.from_json(o) for o in data.get("orbits", [])),
         )

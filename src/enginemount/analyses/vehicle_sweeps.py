@@ -24,6 +24,7 @@ from enginemount.errors import InputError
 from enginemount.model import linear
 from enginemount.model import vehicle as vm
 from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings
+from enginemount.solvers.shooting import ForcedSystem, conserved_quantities
 
 ROAD_HARMONICS = (1, 2, 3)
 ENGINE_ORDERS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
@@ -122,6 +123,70 @@ class VehicleSweep:
         if kind not in self._linear:
             self._linear[kind] = linear.linearise(self.models[kind])
         return self._linear[kind]
+
+    def steady_state_run(self, point: Key) -> SteadyStateRun:
+        raise NotImplementedError
+
+    # ---------------------------------------------------------------- for the continuation method
+    def sweep_value(self, point: Key) -> float:
+        """The swept value of a point: its frequency [Hz] or speed [rpm]."""
+        return float(point[1])  # type: ignore[arg-type]
+
+    def forced_system(self, points: Sequence[Key]) -> ForcedSystem:
+        """The system of one mount type's points, its parameter the swept value; the state
+        scales are those of the highest value, and the conserved quantities (a hydraulic
+        mount's fluid volume) are found from the linear model."""
+        kind = str(points[0][0])
+        top = max(self.sweep_value(p) for p in points)
+        probe = self.steady_state_run((kind, top))
+        invariants = conserved_quantities(vm.rhs, probe.parameters, self.linear_model((kind, top)).a, probe.scale)
+        return ForcedSystem(
+            vm.rhs, vm.jac, vm.output, _Packer(self, kind), _Period(self, kind), probe.scale, vm.N_DOF,
+            probe.n_outputs, invariants,
+        )  # fmt: skip
+
+    def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
+        """Rest, and each special start of the mount types (every mount of a type at once)."""
+        model = self.models[str(points[0][0])]
+        starts = [("rest", np.zeros(model.index.n_states))]
+        kinds = {m.type.name: m.type for m in model.state_mounts}
+        for kind in kinds.values():
+            special = getattr(kind, "special_starts", None)
+            if special is None:
+                continue
+            mounts = [m for m in model.state_mounts if m.type is kind]
+            for j, (name, _) in enumerate(special(mounts[0].parameters)):
+                state = np.zeros(model.index.n_states)
+                for m in mounts:
+                    state[model.index.mount_states[m.name]] = special(m.parameters)[j][1]
+                starts.append((f"{kind.name}: {name}", state))
+        return starts
+
+    def start_run(self, point: Key, state: np.ndarray) -> PeriodicResponse:
+        """Time marching to the steady state of ``point`` from ``state``."""
+        return self.steady_state_run(point).run(state)
+
+
+@dataclass(frozen=True)
+class _Packer:
+    """The packed parameters of a mount type's model at a swept value (picklable)."""
+
+    sweep: VehicleSweep
+    kind: str
+
+    def __call__(self, value: float) -> np.ndarray:
+        return self.sweep.steady_state_run((self.kind, value)).parameters
+
+
+@dataclass(frozen=True)
+class _Period:
+    """The forcing period [s] at a swept value (picklable)."""
+
+    sweep: VehicleSweep
+    kind: str
+
+    def __call__(self, value: float) -> float:
+        return self.sweep.steady_state_run((self.kind, value)).period
 
 
 def _subharmonics(response: PeriodicResponse, n_outputs: int) -> np.ndarray | None:

@@ -66,8 +66,9 @@ _common_sweep_options = [
     mount_types_option(),
     points_option(40, "Number of points."),
     spacing_option(),
-    click.option("--method", type=click.Choice(["time", "linear"]), default="time", show_default=True,
-                 help="time: nonlinear model to periodic steady state; linear: linearised, frequency domain."),
+    click.option("--method", type=click.Choice(["time", "linear", "continuation"]), default="time", show_default=True,
+                 help="time: nonlinear model to periodic steady state; linear: linearised, frequency domain; "
+                      "continuation: every periodic branch by shooting and continuation, with stability."),
     click.option("--out", "out", required=True, metavar="DIR", help="Folder for sweep.nc, sweep.csv and figures."),
     resume_option("Complete an interrupted sweep in DIR without recomputing its points."),
     workers_option(),

@@ -472,6 +472,16 @@ class HydraulicMount:
     def state_scales(self, parameters: HydraulicMountParameters, displacement: float, speed: float) -> np.ndarray:
         return state_scales(parameters, displacement, speed)
 
+    def special_starts(self, parameters: HydraulicMountParameters) -> list[tuple[str, np.ndarray]]:
+        """Start states besides rest for finding coexisting orbits: the decoupler at each stop,
+        X_d = +X_d,max and -X_d,max, the fluid otherwise at rest (docs/periodic-orbits.md)."""
+        starts = []
+        for sign, name in ((1.0, "decoupler at +gap"), (-1.0, "decoupler at -gap")):
+            state = np.zeros(len(STATE_NAMES))
+            state[XD] = sign * parameters.decoupler_gap
+            starts.append((name, state))
+        return starts
+
     def internal_energy(self, parameters: HydraulicMountParameters, states: np.ndarray, compression: complex) -> float:
         """Peak energy in the fluid, (C1 |P1|^2 + C2 |P2|^2 + I_i |Q_i|^2 + I_d |Q_d|^2) / 2."""
         h = parameters

@@ -252,6 +252,195 @@ def advance(
     left there, so successive calls continue smoothly. ``work`` comes from
     :func:`make_workspace` with the same ``n_kin``. Returns a status code.
     """
+    none = (np.zeros((0, 0)), np.zeros((6, 0, 0)), np.zeros((0, 0)), np.zeros((2, 0)), np.zeros((0, 0)))
+    return advance_variational(
+        rhs, jac, t, z, t_end, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kin, none, p, p, 0.0
+    )
+
+
+@njit(cache=True)
+def make_variational(n: int, n_columns: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Workspace of :func:`advance_variational` for ``n_columns`` sensitivity columns.
+
+    Returns ``(phi, stages, jacobian, vectors, scratch)``: ``phi`` (n x n_columns) holds the
+    sensitivities dz/dz0 (and, if :func:`advance_variational` is given parameter vectors,
+    dz/dlambda in its last column), in scaled variables; set it before the first call (the
+    identity, for a monodromy matrix).
+    """
+    return (
+        np.zeros((n, n_columns)), np.zeros((6, n, n_columns)), np.zeros((n, n)), np.zeros((2, n)),
+        np.zeros((n, n_columns)),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _solve_columns(
+    jy: np.ndarray, h_gamma: float, n_kin: int, matrix: np.ndarray, piv: np.ndarray, b: np.ndarray
+) -> None:
+    """Solve G X = B in place for every column of ``b`` (n x columns): :func:`_solve` on all
+    columns at once, the column index innermost."""
+    n = jy.shape[0]
+    k = n_kin
+    m = n - k
+    cols = b.shape[1]
+    for r in range(k, n):
+        for j in range(k):
+            g = jy[r, j] * h_gamma
+            if g != 0.0:
+                for c in range(cols):
+                    b[r, c] += g * b[j, c]
+    # LU solve on rows k..n-1 (the factors of the reduced matrix)
+    for q in range(m):
+        pq = piv[q]
+        if pq != q:
+            for c in range(cols):
+                tmp = b[k + q, c]
+                b[k + q, c] = b[k + pq, c]
+                b[k + pq, c] = tmp
+    for i in range(m):
+        for j in range(i):
+            a = matrix[i, j]
+            if a != 0.0:
+                for c in range(cols):
+                    b[k + i, c] -= a * b[k + j, c]
+    for i in range(m - 1, -1, -1):
+        for j in range(i + 1, m):
+            a = matrix[i, j]
+            if a != 0.0:
+                for c in range(cols):
+                    b[k + i, c] -= a * b[k + j, c]
+        inv = 1.0 / matrix[i, i]
+        for c in range(cols):
+            b[k + i, c] *= inv
+    for i in range(k):
+        g = jy[i, k + i]
+        for c in range(cols):
+            b[i, c] = h_gamma * (b[i, c] + g * b[k + i, c])
+
+
+@njit(cache=True)
+def _variational_step(
+    rhs: RhsFunction,
+    jac: JacFunction,
+    t: float,
+    h: float,
+    z: np.ndarray,
+    k: np.ndarray,
+    p: np.ndarray,
+    scale: np.ndarray,
+    ratio: np.ndarray,
+    jy: np.ndarray,
+    n_kin: int,
+    matrix: np.ndarray,
+    piv: np.ndarray,
+    var: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    p_plus: np.ndarray,
+    p_minus: np.ndarray,
+    inv_two_delta: float,
+    ytmp: np.ndarray,
+    zs: np.ndarray,
+    stats: np.ndarray,
+) -> None:
+    """Carry the sensitivities over the step just accepted (stages ``k``, factors of G).
+
+    The RODAS stages differentiated with respect to the initial state with the step matrix G
+    held fixed: G K_s = J(t_s, z_s) (Phi + sum_j A_sj K_j) + sum_j C_sj / h K_j, and
+    Phi_new = Phi + sum_s M_s K_s, with J evaluated at each stage's own state z_s (docs/
+    periodic-orbits.md, Shooting). For a linear system this is RODAS4 applied to the
+    variational equations, so Phi is the exact derivative of the numerical map. With parameter
+    vectors (``inv_two_delta`` > 0), the last column also gets the forcing term
+    (f(z_s; p+) - f(z_s; p-)) / (2 delta): the sensitivity to the parameter at fixed time.
+    """
+    phi, stages, js, fv, v = var
+    n = z.shape[0]
+    cols = phi.shape[1]
+    h_gamma = h * GAMMA
+    param = inv_two_delta > 0.0
+    for s in range(6):
+        if s == 0:
+            for i in range(n):
+                zs[i] = z[i]
+            for i in range(n):
+                for j in range(n):
+                    js[i, j] = jy[i, j]
+        else:
+            for i in range(n):
+                acc = z[i]
+                for j in range(s):
+                    acc += A[s, j] * k[j, i]
+                zs[i] = acc
+            for i in range(n):
+                ytmp[i] = zs[i] * scale[i]
+            jac(t + ALPHA[s] * h, ytmp, p, js)
+            stats[STAT_JAC] += 1.0
+            for i in range(n):
+                for j in range(n):
+                    js[i, j] *= ratio[i, j]
+        ks = stages[s]
+        # V = Phi + sum_j A_sj K_j
+        for i in range(n):
+            for c in range(cols):
+                v[i, c] = phi[i, c]
+            for j in range(s):
+                a = A[s, j]
+                for c in range(cols):
+                    v[i, c] += a * stages[j, i, c]
+        # K_s <- J_s V + sum_j C_sj / h K_j (J_s is sparse: zeros skipped; columns innermost)
+        for i in range(n):
+            for c in range(cols):
+                ks[i, c] = 0.0
+            for j in range(n):
+                a = js[i, j]
+                if a != 0.0:
+                    for c in range(cols):
+                        ks[i, c] += a * v[j, c]
+            for j in range(s):
+                a = C[s, j] / h
+                for c in range(cols):
+                    ks[i, c] += a * stages[j, i, c]
+        if param:
+            last = cols - 1
+            _f_scaled(rhs, t + ALPHA[s] * h, zs, p_plus, scale, ytmp, fv[0])
+            _f_scaled(rhs, t + ALPHA[s] * h, zs, p_minus, scale, ytmp, fv[1])
+            stats[STAT_RHS] += 2.0
+            for i in range(n):
+                ks[i, last] += (fv[0, i] - fv[1, i]) * inv_two_delta
+        _solve_columns(jy, h_gamma, n_kin, matrix, piv, ks)
+    for i in range(n):
+        for c in range(cols):
+            acc = phi[i, c]
+            for s in range(6):
+                acc += M[s] * stages[s, i, c]
+            phi[i, c] = acc
+
+
+@njit(cache=True, nogil=True)
+def advance_variational(
+    rhs: RhsFunction,
+    jac: JacFunction,
+    t: float,
+    z: np.ndarray,
+    t_end: float,
+    p: np.ndarray,
+    scale: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    stats: np.ndarray,
+    work: tuple[np.ndarray, ...],
+    n_kin: int,
+    var: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    p_plus: np.ndarray,
+    p_minus: np.ndarray,
+    inv_two_delta: float,
+) -> int:
+    """:func:`advance`, carrying the sensitivities of ``var`` (:func:`make_variational`)
+    along every accepted step (:func:`_variational_step`); the steps are chosen by the error
+    of ``z`` alone, so the state's path is that of :func:`advance`. ``p_plus``/``p_minus``
+    are the parameter vectors at lambda +- delta and ``inv_two_delta`` = 1 / (2 delta) for a
+    parameter column (0: none).
+    """
     n = z.shape[0]
     k, vectors, jy, matrix, ratio, piv = work
     f0 = vectors[0]
@@ -345,6 +534,11 @@ def advance(
                 continue
             fac = min(6.0, max(0.2, 0.9 / max(err, 1e-10) ** (1.0 / ORDER)))
             if err <= 1.0:
+                if var[0].shape[1] > 0:
+                    _variational_step(
+                        rhs, jac, t, h, z, k, p, scale, ratio, jy, n_kin, matrix, piv, var, p_plus, p_minus,
+                        inv_two_delta, ytmp, zs, stats,
+                    )  # fmt: skip
                 t = t_end if last else t + h
                 for i in range(n):
                     z[i] = znew[i]

@@ -1,0 +1,280 @@
+"""The ``continuation`` method of a sweep: every periodic branch the starts reach, with stability.
+
+A sequential method (:mod:`enginemount.analyses.methods`): it gets a branch of points (the
+frequencies or speeds of one mount type, or the frequencies of one rig amplitude) and
+solves them together, by shooting (:mod:`enginemount.solvers.shooting`) and pseudo-arclength
+continuation (:mod:`enginemount.solvers.continuation`), docs/periodic-orbits.md:
+
+1. **Starts.** At each end of the interval, the orbit reached from rest (time marching from
+   the rest state, as the ``time`` method does, then polished by Newton), and from each
+   special start the mount types give (the decoupler at each stop); the orbit reached from a
+   start is continued across the interval, away from the end it was found at (a sweep up
+   from the lowest value, down from the highest). A start whose orbit lies on a branch found
+   already is not continued again.
+2. **Pieces.** Each continued curve is cut at its events (folds, period doublings,
+   Neimark-Sacker points): between two events no Floquet multiplier crosses the unit
+   circle, so the stability of a piece is that of its continuation points. The pieces are
+   the result's *branches*, numbered in the order found: branch 0 is the orbit continued
+   from rest from the lowest value up to its first event.
+3. **Rows.** Every branch that spans a requested value gives the orbit there, corrected by
+   Newton at that value (a true orbit, not an interpolation) and sampled over its period for
+   its harmonics, with the branch's number and stability.
+
+A point's record (:class:`~enginemount.analyses.points.PointRecord`) is the orbit a sweep
+*up* sees: the stable row on the lowest-numbered branch spanning it (or the lowest-numbered
+row if none is stable), with all rows in ``orbits``. A requested value no branch reaches is a
+failed point naming why (each branch that ended names its frequency and reason).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any, Protocol
+
+import numpy as np
+
+from enginemount.analyses.points import Key, OrbitRow, PointRecord
+from enginemount.errors import SolverFailure
+from enginemount.solvers import continuation as cont
+from enginemount.solvers.periodic import PeriodicResponse
+from enginemount.solvers.shooting import ForcedSystem, ShootingProblem, ShootingSettings
+
+
+class ContinuationSource(Protocol):
+    """What a sweep gives the continuation method for one branch of its points."""
+
+    def forced_system(self, points: Sequence[Key]) -> ForcedSystem:
+        """The system of these points (one mount type, or one rig amplitude), its parameter
+        the points' swept value."""
+        ...
+
+    def sweep_value(self, point: Key) -> float:
+        """The swept value of a point (the continuation parameter)."""
+        ...
+
+    def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
+        """Named start states: rest first, then the mount types' special starts."""
+        ...
+
+    def start_run(self, point: Key, state: np.ndarray) -> PeriodicResponse:
+        """Time marching to the steady state of ``point`` from ``state``."""
+        ...
+
+    def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
+        """The record of an orbit of ``point`` (as the time method makes it)."""
+        ...
+
+
+@dataclass(frozen=True)
+class ContinuationSweepSettings:
+    """Numerical settings of the continuation method (documented defaults, not physics).
+
+    ``shooting``: the period map's settings; ``continuation``: the continuation's, with
+    ``tolerance`` on the scaled residual and Newton step (docs/periodic-orbits.md).
+    """
+
+    shooting: ShootingSettings = field(default_factory=lambda: ShootingSettings(rtol=1e-6, atol=1e-8))
+    continuation: cont.ContinuationSettings = field(
+        default_factory=lambda: cont.ContinuationSettings(tolerance=1e-6, initial_step=0.01, max_step=0.1)
+    )
+    special_starts: bool = True
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A piece of a continued curve between events: one branch of the result."""
+
+    number: int
+    branch: cont.Branch
+    stable: bool | None
+    start: str
+    ends: tuple[str, str]
+
+
+@dataclass(frozen=True)
+class ContinuationMethod:
+    """Shooting with pseudo-arclength continuation (``continuation``; module docstring)."""
+
+    name: str = "continuation"
+    sequential: bool = True
+    parallel: bool = True
+    settings: ContinuationSweepSettings = field(default_factory=ContinuationSweepSettings)
+
+    def solve(self, problem: ContinuationSource, points: Sequence[Key]) -> Iterator[PointRecord]:
+        if not points:
+            return
+        try:
+            pieces, problem_s, notes = self.branches(problem, points)
+        except Exception as exc:  # a broken start is every point's failure; the sweep goes on
+            for _ in points:
+                yield PointRecord.failure(f"{type(exc).__name__}: {exc}")
+            return
+        rows = self.rows(problem, problem_s, pieces, points)
+        for point in points:
+            mine = rows.get(problem.sweep_value(point), [])
+            if not mine:
+                reason = "; ".join(notes) or "no branch reaches it"
+                yield PointRecord.failure(f"no periodic orbit: {reason}")
+                continue
+            stable = [r for r in mine if r.stable]
+            primary = min(stable or mine, key=lambda r: r.branch)
+            yield replace(
+                primary.record, branch=primary.branch, stable=primary.stable, orbits=tuple(r.orbit for r in mine)
+            )
+
+    # ------------------------------------------------------------------ the branches
+    def branches(
+        self, problem: ContinuationSource, points: Sequence[Key]
+    ) -> tuple[list[Piece], ShootingProblem, list[str]]:
+        """Every branch the starts reach over the points' interval, cut into pieces at events."""
+        system = problem.forced_system(points)
+        values = sorted(problem.sweep_value(p) for p in points)
+        low, high = values[0], values[-1]
+        shooting = ShootingProblem(system, settings=self.settings.shooting)
+        s = replace(self.settings.continuation, parameter_scale=max(high - low, 1e-12))
+        ends = [(points[0], low, high)] if low == high else [
+            (min(points, key=problem.sweep_value), low, high), (max(points, key=problem.sweep_value), high, low),
+        ]  # fmt: skip
+        starts = problem.start_states(points)
+        if not self.settings.special_starts:
+            starts = starts[:1]
+        curves: list[tuple[str, cont.Branch]] = []
+        notes: list[str] = []
+        for point, begin, end in ends:
+            for name, state in starts:
+                label = f"{name} at {begin:g}"
+                x0 = self._start_orbit(problem, shooting, point, begin, state, s, notes, label)
+                if x0 is None or any(self._on(shooting, c, x0, begin, s) for _, c in curves):
+                    continue
+                if low == high:
+                    lin = shooting.linearise(x0, begin)
+                    curve = cont.Branch(problem=shooting)
+                    curve.points.append(cont.BranchPoint(
+                        x0, begin, True, cont.is_stable(lin.multipliers, s.stability_margin), lin.multipliers,
+                        0.0, 0, 1))  # fmt: skip
+                else:
+                    curve = cont.continue_branch(shooting, x0, begin, end, s)
+                for event in curve.events_of("failure"):
+                    notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
+                curves.append((label, curve))
+        pieces: list[Piece] = []
+        for label, curve in curves:
+            pieces.extend(_cut(curve, label, len(pieces)))
+        return pieces, shooting, notes
+
+    def _start_orbit(
+        self, problem: ContinuationSource, shooting: ShootingProblem, point: Key, value: float, state: np.ndarray,
+        s: cont.ContinuationSettings, notes: list[str], label: str,
+    ) -> np.ndarray | None:  # fmt: skip
+        """The orbit time marching reaches from ``state``, polished by Newton; None if none."""
+        point = _at(point, value)
+        response = problem.start_run(point, state)
+        if response.status != 0 or not response.converged or response.period_multiple != 1:
+            why = response.message if response.status != 0 else (
+                "no steady state" if not response.converged else f"period {response.period_multiple} response"
+            )  # fmt: skip
+            notes.append(f"no start orbit from {label}: {why}")
+            return None
+        x = response.final_state / shooting.system.scale
+        result = cont.correct(shooting, x, value, s)
+        if not result.converged:
+            notes.append(f"no start orbit from {label}: {result.message}")
+            return None
+        return result.x
+
+    @staticmethod
+    def _on(shooting: ShootingProblem, curve: cont.Branch, x: np.ndarray, value: float,
+            s: cont.ContinuationSettings) -> bool:  # fmt: skip
+        """Whether the orbit x at ``value`` is one of the curve's orbits there."""
+        tolerance = max(1e3 * s.tolerance, 1e-4)
+        for row in cont.resample(curve, [value], replace(s, stability=False), shooting):
+            if row.converged and float(np.max(np.abs(row.x - x))) <= tolerance:
+                return True
+        return False
+
+    # ------------------------------------------------------------------ the rows
+    def rows(
+        self, problem: ContinuationSource, shooting: ShootingProblem, pieces: Sequence[Piece], points: Sequence[Key]
+    ) -> dict[float, list[_Row]]:
+        """The orbit of every piece at every requested value it spans, by value."""
+        by_value = {problem.sweep_value(p): p for p in points}
+        s = replace(self.settings.continuation, stability=False)
+        out: dict[float, list[_Row]] = {}
+        for piece in pieces:
+            for row in cont.resample(piece.branch, list(by_value), s, shooting):
+                if not row.converged:
+                    continue
+                point = by_value[row.parameter]
+                try:
+                    response = shooting.orbit(row.x, row.parameter)
+                except SolverFailure:
+                    continue
+                record = problem.record(point, response)
+                if not record.ok:
+                    continue
+                orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, row.parameter))
+                out.setdefault(row.parameter, []).append(_Row(piece.number, piece.stable, record, orbit))
+        for rows in out.values():
+            rows.sort(key=lambda r: r.branch)
+        return out
+
+
+@dataclass(frozen=True)
+class _Row:
+    branch: int
+    stable: bool | None
+    record: PointRecord
+    orbit: OrbitRow
+
+
+def _at(point: Key, value: float) -> Key:
+    """The key of ``point`` with its swept value (the last entry) replaced."""
+    return (*point[:-1], float(value))
+
+
+def _cut(curve: cont.Branch, label: str, first: int) -> list[Piece]:
+    """The pieces of a curve between its located events (each event's orbit ends one piece
+    and starts the next)."""
+    cuts = sorted({e.index for e in curve.events if e.kind != "failure" and 0 < e.index < len(curve.points) - 1})
+    kinds = {e.index: e.kind for e in curve.events if e.kind != "failure"}
+    bounds = [0, *cuts, len(curve.points) - 1]
+    pieces: list[Piece] = []
+    for a, b in itertools.pairwise(bounds):
+        if b <= a:
+            continue
+        points = curve.points[a : b + 1]
+        inner = points[1:-1] or points
+        flags = [p.stable for p in inner if p.stable is not None]
+        stable = None if not flags else bool(sum(flags) * 2 > len(flags))
+        piece = cont.Branch(points=list(points), problem=curve.problem, period_multiple=curve.period_multiple)
+        ends = (kinds.get(a, "start" if a == 0 else "end"), kinds.get(b, "end"))
+        pieces.append(Piece(first + len(pieces), piece, stable, label, ends))
+    return pieces
+
+
+def _multipliers(piece: Piece, value: float) -> np.ndarray | None:
+    """The Floquet multipliers of the piece's continuation point nearest ``value``."""
+    points = [p for p in piece.branch.points if p.multipliers is not None]
+    if not points:
+        return None
+    nearest = min(points, key=lambda p: abs(p.parameter - value))
+    return np.asarray(nearest.multipliers)
+
+
+CONTINUATION = ContinuationMethod()
+
+
+def describe_pieces(pieces: Sequence[Piece]) -> list[dict[str, Any]]:
+    """One dict per branch: number, start, parameter range, stability, and how it ends."""
+    out = []
+    for piece in pieces:
+        values = piece.branch.parameters
+        out.append({
+            "branch": piece.number, "start": piece.start, "from": float(values[0]), "to": float(values[-1]),
+            "stable": piece.stable, "begins": piece.ends[0], "ends": piece.ends[1],
+            "points": len(values), "min": float(np.min(values)) if values.size else math.nan,
+        })  # fmt: skip
+    return out

@@ -1,0 +1,381 @@
+r"""Shooting: the period map of a periodically forced system and its derivatives.
+
+A forced system y' = f(t, y; lambda) with forcing period T(lambda) has a periodic orbit of
+period q T where the period map P(y0) = y(q T; y0) returns to its start:
+R(x, lambda) = P(x) - x = 0 in scaled variables x = y0 / s (``scale``). Newton's method on R
+needs the monodromy matrix Phi = dP/dy0 and, for continuation in lambda, dP/dlambda; the
+eigenvalues of Phi are the orbit's Floquet multipliers (docs/periodic-orbits.md, Shooting).
+
+Everything is integrated by the compiled RODAS4 of :mod:`enginemount.solvers.rosenbrock`,
+kinematic rows reduced as there. The monodromy comes from the variational equations carried
+along the same steps (:func:`~enginemount.solvers.rosenbrock.advance_variational`): each
+stage differentiated with the step matrix held, with the Jacobian at the stage's own state;
+for a linear system that is the exact derivative of the numerical map. dP/dlambda is the
+same with one more column, forced by the central difference of f in lambda at each stage
+(the forcing is smooth in lambda, so the difference has no integrator noise), plus the
+change of the end time: dP/dlambda = dy/dlambda|_t + f(qT, y(qT)) q T'(lambda).
+
+:class:`ShootingProblem` puts this behind the continuation protocol of
+:mod:`enginemount.solvers.continuation`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
+from enginemount.errors import SolverFailure
+from enginemount.solvers import rosenbrock as rb
+from enginemount.solvers.continuation import Linearisation
+from enginemount.solvers.periodic import PeriodicResponse
+
+
+@njit(cache=True, nogil=True)
+def period_map(
+    rhs: rb.RhsFunction,
+    jac: rb.JacFunction,
+    p: np.ndarray,
+    p_plus: np.ndarray,
+    p_minus: np.ndarray,
+    inv_two_delta: float,
+    y0: np.ndarray,
+    t0: float,
+    duration: float,
+    scale: np.ndarray,
+    rtol: float,
+    atol: float,
+    h_max: float,
+    max_steps: int,
+    n_kinematic: int,
+    monodromy: bool,
+    y_end: np.ndarray,
+    sensitivity: np.ndarray,
+    stats: np.ndarray,
+) -> int:
+    """Integrate from ``y0`` at ``t0`` over ``duration``; the end state into ``y_end``.
+
+    With ``monodromy``, ``sensitivity`` (n x n, or n x (n + 1) with a parameter column when
+    ``inv_two_delta`` > 0) receives dz_end/dz0 in scaled variables z = y / scale, and its
+    last column dz_end/dlambda at fixed time. Returns an integrator status code.
+    """
+    n = y0.shape[0]
+    work = rb.make_workspace(scale, n_kinematic)
+    z = np.empty(n)
+    for i in range(n):
+        z[i] = y0[i] / scale[i]
+    if monodromy:
+        var = rb.make_variational(n, sensitivity.shape[1])
+        phi = var[0]
+        for i in range(n):
+            phi[i, i] = 1.0
+    else:
+        var = rb.make_variational(n, 0)
+    status = rb.advance_variational(
+        rhs, jac, t0, z, t0 + duration, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kinematic, var,
+        p_plus, p_minus, inv_two_delta,
+    )  # fmt: skip
+    for i in range(n):
+        y_end[i] = z[i] * scale[i]
+    if monodromy:
+        phi = var[0]
+        for i in range(n):
+            for c in range(sensitivity.shape[1]):
+                sensitivity[i, c] = phi[i, c]
+    return status
+
+
+@njit(cache=True, nogil=True)
+def sample_orbit(
+    rhs: rb.RhsFunction,
+    jac: rb.JacFunction,
+    output: rb.RhsFunction,
+    p: np.ndarray,
+    y0: np.ndarray,
+    t0: float,
+    duration: float,
+    scale: np.ndarray,
+    rtol: float,
+    atol: float,
+    max_steps: int,
+    n_kinematic: int,
+    states: np.ndarray,
+    outputs: np.ndarray,
+    y_end: np.ndarray,
+    stats: np.ndarray,
+) -> int:
+    """States and outputs at ``states.shape[0]`` equal steps over ``duration`` from ``t0``
+    (the first sample at ``t0``), landing on each; the end state into ``y_end``."""
+    n = y0.shape[0]
+    samples = states.shape[0]
+    work = rb.make_workspace(scale, n_kinematic)
+    z = np.empty(n)
+    y = np.empty(n)
+    out = np.empty(outputs.shape[1])
+    for i in range(n):
+        z[i] = y0[i] / scale[i]
+    dt = duration / samples
+    for j in range(samples + 1):
+        t = t0 + j * dt
+        if j > 0:
+            status = rb.advance(rhs, jac, t0 + (j - 1) * dt, z, t, p, scale, rtol, atol, dt, max_steps, stats, work,
+                                n_kinematic)  # fmt: skip
+            if status != rb.SUCCESS:
+                return status
+        if j < samples:
+            for i in range(n):
+                y[i] = z[i] * scale[i]
+                states[j, i] = y[i]
+            output(t, y, p, out)
+            for o in range(out.shape[0]):
+                outputs[j, o] = out[o]
+    for i in range(n):
+        y_end[i] = z[i] * scale[i]
+    return rb.SUCCESS
+
+
+@dataclass(frozen=True)
+class ShootingSettings:
+    """Numerical settings of the period map (documented defaults, not physics).
+
+    Attributes
+    ----------
+    rtol, atol
+        Integrator tolerances (``atol`` relative to each state's scale). The orbit is the
+        fixed point of the numerical map, so these bound how far it is from the true orbit.
+    steps_per_period
+        Least number of steps per forcing period (the largest step is T / this), so that no
+        step strides over the forcing's features.
+    max_steps
+        Step limit of one period map.
+    parameter_step
+        Relative step of the central difference of f in the parameter.
+    samples_per_period
+        Samples per forcing period of the orbit's outputs (a power of two, for the DFT).
+    """
+
+    rtol: float = 1e-7
+    atol: float = 1e-9
+    steps_per_period: int = 16
+    max_steps: int = 2_000_000
+    parameter_step: float = 1e-6
+    samples_per_period: int = 128
+
+
+@dataclass(frozen=True)
+class ForcedSystem:
+    """A periodically forced system as shooting sees it.
+
+    Attributes
+    ----------
+    rhs, jac, output
+        Compiled functions of the solver contract (:mod:`enginemount.solvers.rosenbrock`).
+    pack
+        The packed parameter vector at a value of the continuation parameter.
+    period
+        The forcing period [s] at a value of the parameter.
+    scale
+        State scales (fixed along a branch, so that the unknowns are continuous).
+    n_kinematic
+        Leading kinematic rows (:func:`~enginemount.solvers.rosenbrock.make_workspace`).
+    n_outputs
+        Length of ``output``'s result.
+    invariants
+        Rows g of linear quantities g . y that the flow conserves exactly (k x n, y's units;
+        :func:`conserved_quantities`), or an empty (0 x n) array. Each gives a Floquet
+        multiplier 1 that says nothing of stability, and a family of orbits, one per value;
+        shooting holds their values at ``invariant_values`` (default 0: those of the rest
+        state) and reports the other multipliers.
+    invariant_values
+        The values to hold (length k), or None for zeros.
+    """
+
+    rhs: Callable[..., Any]
+    jac: Callable[..., Any]
+    output: Callable[..., Any]
+    pack: Callable[[float], np.ndarray]
+    period: Callable[[float], float]
+    scale: np.ndarray
+    n_kinematic: int
+    n_outputs: int
+    invariants: np.ndarray | None = None
+    invariant_values: np.ndarray | None = None
+
+
+def conserved_quantities(
+    rhs: Callable[..., Any], p: np.ndarray, state_matrix: np.ndarray, scale: np.ndarray, samples: int = 16
+) -> np.ndarray:
+    """Linear quantities g . y that the flow of ``rhs`` conserves (rows of a k x n array).
+
+    Candidates are the left null vectors of the linearised state matrix A in scaled variables
+    (g^T A = 0, from its singular value decomposition); a candidate is kept if g . f(t, y)
+    also vanishes (relative to the rates' size) at ``samples`` random states and times of the
+    size of ``scale``: the combinations of the candidates that do (the null space of the
+    candidates' rates) are kept, so that the conservation is a property of the equations and
+    not only of the linearisation. A hydraulic mount without leakage conserves C1 P1 + C2 P2 - A_p X_e (eqs
+    (1)-(2), docs/model.md §6.1).
+    """
+    s = np.asarray(scale, dtype=float)
+    a = np.asarray(state_matrix, dtype=float) * s[None, :] / s[:, None]
+    n = a.shape[0]
+    u, sigma, _ = np.linalg.svd(a)
+    null = u[:, sigma <= 1e-10 * max(float(sigma[0]), 1e-300)].T  # rows in scaled variables
+    if null.shape[0] == 0:
+        return np.zeros((0, n))
+    # the combinations c of the candidates with c^T N f(t, y) = 0 at every sample
+    rng = np.random.default_rng(0)
+    f = np.empty(n)
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    rates = np.empty((n, samples))
+    for j in range(samples):
+        y = np.ascontiguousarray(rng.normal(size=n) * 0.3 * s)
+        rhs(float(rng.uniform(0.0, 1.0)), y, p, f)
+        rates[:, j] = f / s
+    projected = null @ rates
+    size = np.abs(null) @ np.abs(rates)
+    u2, sigma2, _ = np.linalg.svd(projected / max(float(np.max(size)), 1e-300), full_matrices=True)
+    small = np.concatenate([sigma2, np.zeros(null.shape[0] - sigma2.shape[0])]) <= 1e-9
+    kept = u2[:, small].T @ null
+    return np.ascontiguousarray(kept / s[None, :])
+
+
+@dataclass
+class ShootingProblem:
+    """The continuation protocol (:mod:`enginemount.solvers.continuation`) by shooting.
+
+    Unknown x = y(0) / scale, parameter lambda; R(x, lambda) = P(x) / scale - x over
+    ``multiple`` forcing periods. Counters of period maps are kept (``maps``,
+    ``monodromies``) for the benchmarks.
+    """
+
+    system: ForcedSystem
+    multiple: int = 1
+    settings: ShootingSettings = field(default_factory=ShootingSettings)
+    maps: int = 0
+    monodromies: int = 0
+    steps: int = 0
+    dimension: int = field(init=False)
+    _basis: np.ndarray = field(init=False, repr=False)
+    _constraints: np.ndarray = field(init=False, repr=False)
+    _targets: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = self.dimension = int(self.system.scale.shape[0])
+        g = self.system.invariants
+        if g is None or g.shape[0] == 0:
+            self._basis, self._constraints, self._targets = np.eye(n), np.zeros((0, n)), np.zeros(0)
+            return
+        rows = np.asarray(g, dtype=float) * self.system.scale  # g . y = (g * scale) . x
+        q, r = np.linalg.qr(rows.T, mode="complete")
+        k = rows.shape[0]
+        values = np.zeros(k) if self.system.invariant_values is None else np.asarray(self.system.invariant_values)
+        # orthonormal constraints G x = c with c from g . y = values (G = R^-T rows)
+        self._constraints = q[:, :k].T.copy()
+        self._targets = np.linalg.solve(r[:k, :k].T, values)
+        self._basis = q[:, k:].copy()
+
+    def _project(self, r: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The square residual: the period map's residual off the conserved directions, and
+        the conserved quantities' distance from their values."""
+        if self._constraints.shape[0] == 0:
+            return r
+        return np.concatenate([self._basis.T @ r, self._constraints @ x - self._targets])
+
+    def _duration(self, parameter: float) -> float:
+        return self.multiple * self.system.period(parameter)
+
+    def _run(self, x: np.ndarray, parameter: float, monodromy: bool) -> tuple[np.ndarray, np.ndarray]:
+        system, settings = self.system, self.settings
+        n = self.dimension
+        scale = np.ascontiguousarray(system.scale, dtype=np.float64)
+        p = np.ascontiguousarray(system.pack(parameter), dtype=np.float64)
+        duration = self._duration(parameter)
+        if monodromy:
+            delta = settings.parameter_step * max(abs(parameter), 1e-12)
+            p_plus = np.ascontiguousarray(system.pack(parameter + delta), dtype=np.float64)
+            p_minus = np.ascontiguousarray(system.pack(parameter - delta), dtype=np.float64)
+            inv_two_delta = 0.5 / delta
+            sensitivity = np.zeros((n, n + 1))
+        else:
+            p_plus = p_minus = p
+            inv_two_delta = 0.0
+            sensitivity = np.zeros((0, 0))
+        y_end = np.empty(n)
+        stats = np.zeros(rb.N_STATS)
+        h_max = system.period(parameter) / settings.steps_per_period
+        status = period_map(
+            system.rhs, system.jac, p, p_plus, p_minus, inv_two_delta,
+            np.ascontiguousarray(x * scale, dtype=np.float64), 0.0, duration, scale,
+            settings.rtol, settings.atol, h_max, settings.max_steps, system.n_kinematic, monodromy,
+            y_end, sensitivity, stats,
+        )  # fmt: skip
+        self.maps += 1
+        self.monodromies += int(monodromy)
+        self.steps += int(stats[rb.STAT_STEPS])
+        if status != rb.SUCCESS or not np.all(np.isfinite(y_end)):
+            raise SolverFailure(f"period map at {parameter:.6g}: {rb.STATUS_TEXT.get(int(status), status)}")
+        return y_end / scale, sensitivity
+
+    def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
+        """R(x, lambda) = P(x) - x in scaled variables."""
+        end, _ = self._run(x, parameter, monodromy=False)
+        return self._project(end - x, x)
+
+    def linearise(self, x: np.ndarray, parameter: float) -> Linearisation:
+        """dR/dx = Phi - I, dR/dlambda, and the Floquet multipliers (eigenvalues of Phi)."""
+        end, sensitivity = self._run(x, parameter, monodromy=True)
+        n = self.dimension
+        phi = sensitivity[:, :n]
+        system = self.system
+        delta = self.settings.parameter_step * max(abs(parameter), 1e-12)
+        period_rate = (system.period(parameter + delta) - system.period(parameter - delta)) / (2.0 * delta)
+        derivative = sensitivity[:, n].copy()
+        if period_rate != 0.0:
+            y = np.ascontiguousarray(end * system.scale, dtype=np.float64)
+            rate = np.empty(n)
+            system.rhs(self._duration(parameter), y, np.ascontiguousarray(system.pack(parameter)), rate)
+            derivative += rate / system.scale * (self.multiple * period_rate)
+        basis, constraints = self._basis, self._constraints
+        if constraints.shape[0] == 0:
+            multipliers, vectors = np.linalg.eig(phi)
+            return Linearisation(phi - np.eye(n), derivative, multipliers, vectors)
+        # Phi maps the tangent space of the conserved quantities' level set onto itself:
+        # its multipliers there are the orbit's, less the trivial ones of the conserved ones.
+        multipliers, w = np.linalg.eig(basis.T @ phi @ basis)
+        jacobian = np.vstack([basis.T @ (phi - np.eye(n)), constraints])
+        return Linearisation(jacobian, np.concatenate([basis.T @ derivative, np.zeros(len(constraints))]),
+                             multipliers, basis @ w)  # fmt: skip
+
+    def period_doubled(self) -> ShootingProblem:  # the protocol's ContinuationProblem
+        """The same system over twice the period."""
+        return ShootingProblem(self.system, 2 * self.multiple, self.settings)
+
+    def orbit(self, x: np.ndarray, parameter: float) -> PeriodicResponse:
+        """The orbit through x sampled over its period, as a time-marching run reports it
+        (one window of ``multiple`` forcing periods starting at t = 0)."""
+        system, settings = self.system, self.settings
+        n = self.dimension
+        rows = settings.samples_per_period * self.multiple
+        states = np.empty((rows, n))
+        outputs = np.empty((rows, system.n_outputs))
+        y_end = np.empty(n)
+        stats = np.zeros(rb.N_STATS)
+        y0 = np.ascontiguousarray(x * system.scale, dtype=np.float64)
+        duration = self._duration(parameter)
+        status = sample_orbit(
+            system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0, 0.0,
+            duration, np.ascontiguousarray(system.scale, dtype=np.float64), settings.rtol, settings.atol,
+            settings.max_steps, system.n_kinematic, states, outputs, y_end, stats,
+        )  # fmt: skip
+        change = float(np.max(np.abs(y_end / system.scale - x))) if status == rb.SUCCESS else math.inf
+        return PeriodicResponse(
+            time=np.arange(rows) * (duration / rows), outputs=outputs, states=states, final_state=y_end,
+            periods=self.multiple, period_multiple=self.multiple, window_periods=self.multiple,
+            converged=status == rb.SUCCESS, change=change, estimate=change, status=int(status),
+            steps=int(stats[rb.STAT_STEPS]), rejected=int(stats[rb.STAT_REJECTED]), rhs_calls=int(stats[rb.STAT_RHS]),
+        )  # fmt: skip
