@@ -19,6 +19,7 @@ from enginemount.cli import (  # noqa: F401
     fit_mount,
     linearise,
     metrics,
+    optimise,
     params,
     reproduce,
     study,

@@ -2,7 +2,7 @@
 
 Reads what ``enginemount study run`` and ``enginemount optimise`` leave in ``DIR`` (the layout
 is in :mod:`enginemount.studies`): the identity ``study.json`` (the sampler, the variables, every
-design's id and unit-cube point), the store ``study.zarr`` (each design's status, variable values
+design's id), the store ``study.zarr`` (each design's status, unit-cube point, variable values
 and scalar metrics), ``failures.csv`` and the spec's copy ``study.toml``
 (docs/design-studies-analysis.md, section "What the analyses read").
 """
@@ -88,16 +88,14 @@ class StudyFolder:
         )
 
 
-def read_study_folder(directory: str | Path) -> StudyFolder:
-    """The study folder ``directory`` read (an InputError naming what is missing or unreadable)."""
-    import xarray as xr
-
+def read_identity(directory: str | Path) -> dict[str, Any]:
+    """A study folder's identity ``study.json`` (an InputError if the folder is not a study)."""
     folder = Path(directory)
     if not folder.is_dir():
         raise InputError(f"DIR = {str(directory)!r}: no such folder")
     identity_path = folder / IDENTITY_FILE
     try:
-        identity = json.loads(identity_path.read_text(encoding="utf-8"))
+        identity: dict[str, Any] = json.loads(identity_path.read_text(encoding="utf-8"))
     except OSError:
         raise InputError(
             f"DIR = {str(directory)!r}: no {IDENTITY_FILE}; not a study folder "
@@ -105,18 +103,40 @@ def read_study_folder(directory: str | Path) -> StudyFolder:
         ) from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{identity_path}: not readable JSON ({exc})") from None
+    if not isinstance(identity.get("study"), dict) or "variables" not in identity or "designs" not in identity:
+        raise InputError(f"{identity_path}: not a study identity (no study, variables or designs)")
+    return identity
+
+
+def sampler_of(identity: dict[str, Any]) -> dict[str, Any]:
+    """The sampler of a study's identity: its ``[sampler]`` table, or for an optimisation
+    ``{"kind": "optuna", "sampler": ...}``."""
+    optimisation = identity.get("optimisation")
+    if optimisation is not None:
+        return {"kind": "optuna", "sampler": optimisation.get("sampler", "")}
+    return dict(identity["study"].get("sampler") or {})
+
+
+def read_study_folder(directory: str | Path) -> StudyFolder:
+    """The study folder ``directory`` read (an InputError naming what is missing or unreadable)."""
+    import xarray as xr
+
+    folder = Path(directory)
+    identity = read_identity(folder)
+    identity_path = folder / IDENTITY_FILE
     try:
         study = identity["study"]
         variables = tuple(v["path"] for v in identity["variables"])
         ids = tuple(identity["designs"]["ids"])
-        unit = np.asarray(identity["designs"]["unit"], dtype=float).reshape(len(ids), len(variables))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"{identity_path}: not a study identity (missing {exc})") from None
     metrics = tuple(study.get("metrics", []))
     try:
-        with xr.open_zarr(str(folder / ZARR_STORE), consolidated=False) as dataset:
+        # chunks=None: numpy arrays, not dask (a study stores one chunk per design)
+        with xr.open_zarr(str(folder / ZARR_STORE), consolidated=False, chunks=None) as dataset:
             status = np.asarray(dataset["status"].values, dtype=np.int8)
             values = np.column_stack([np.asarray(dataset[v].values, dtype=float) for v in variables])
+            unit = np.asarray(dataset["unit_sample"].values, dtype=float).reshape(len(ids), len(variables))
             metric_values = {m: np.asarray(dataset[m].values, dtype=float) for m in metrics}
             stored = tuple(str(d) for d in dataset["design"].values)
     except Exception as exc:  # a missing or damaged store: say so, do not guess
@@ -134,9 +154,7 @@ def read_study_folder(directory: str | Path) -> StudyFolder:
             failures[design] = "failed (no message recorded)"
     spec_text = (folder / SPEC_FILE).read_text(encoding="utf-8") if (folder / SPEC_FILE).is_file() else ""
     optimisation = identity.get("optimisation")
-    sampler = dict(study.get("sampler") or {})
-    if optimisation is not None:
-        sampler = {"kind": "optuna", "sampler": optimisation.get("sampler", "")}
+    sampler = sampler_of(identity)
     return StudyFolder(
         folder=folder,
         name=str(study.get("study", {}).get("name", folder.name)),

@@ -382,16 +382,16 @@ def analyse_study(
         A Sobol analysis of a study with failed designs (named), or a Morris analysis left with
         fewer than two whole trajectories.
     """
-    from enginemount.studies.folder_reader import read_study_folder
+    from enginemount.studies.folder_reader import read_identity, read_study_folder, sampler_of
 
-    folder = read_study_folder(directory)
-    chosen = choose_method(folder.sampler, method)
-    wanted = tuple(metrics) if metrics else folder.metrics
-    unknown = [m for m in wanted if m not in folder.metrics]
+    identity = read_identity(directory)  # the checks first, before the store is read
+    chosen = choose_method(sampler_of(identity), method)
+    names = tuple(identity["study"].get("metrics", []))
+    wanted = tuple(metrics) if metrics else names
+    unknown = [m for m in wanted if m not in names]
     if unknown:
-        raise InputError(
-            f"--metric = {unknown[0]!r}: not a metric of the study; its metrics: {', '.join(folder.metrics)}"
-        )
+        raise InputError(f"--metric = {unknown[0]!r}: not a metric of the study; its metrics: {', '.join(names)}")
+    folder = read_study_folder(directory)
     problem = Problem(folder.variables, ((0.0, 1.0),) * len(folder.variables))
     Y = folder.metric_matrix(wanted)
     unusable = [d for k, d in enumerate(folder.designs) if folder.status[k] != 1 or not np.all(np.isfinite(Y[k]))]

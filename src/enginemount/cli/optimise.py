@@ -1,0 +1,87 @@
+"""``enginemount optimise SPEC --out DIR``: optimise a mounting system against objectives and
+constraints from the design metrics, on a dask cluster (docs/design-studies-analysis.md)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+import click
+
+from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
+from enginemount.cli.options import check_workers, quiet_option
+from enginemount.cli.progress import progress_runner
+from enginemount.errors import InputError
+
+
+@main.command("optimise")
+@click.argument("spec", metavar="SPEC")
+@click.option(
+    "--out", "out", required=True, metavar="DIR", help="Folder for best.toml, optimisation.json and the trials."
+)
+@click.option(
+    "--scheduler",
+    default=None,
+    metavar="ADDRESS",
+    help="An existing dask scheduler (tcp://host:port); default: a local cluster of worker processes.",
+)
+@click.option("--workers", default=None, type=int, help="Worker processes of the local cluster (default: all cores).")
+@click.option("--resume", is_flag=True, help="Replay the optimisation in DIR, computing only the trials it lacks.")
+@click.option("--no-report", is_flag=True, help="Do not write DIR/report.html.")
+@quiet_option("No progress bar and no summary.")
+@guard
+def optimise_command(
+    spec: str, out: str, scheduler: str | None, workers: int | None, resume: bool, no_report: bool, quiet: bool
+) -> None:
+    """Optimise the study file SPEC's variables for its [optimisation] table.
+
+    One objective: optuna's TPE sampler; two: NSGA-II and the Pareto front (both seeded: the
+    same file gives the same trials whatever the number of workers). Trials are asked for in
+    batches and evaluated concurrently on the cluster; every trial is stored like a study's
+    design (DIR/study.csv, DIR/study.zarr, DIR/designs/). DIR/best.toml is the best feasible
+    design (two objectives: the Pareto design nearest the utopia point), a vehicle file every
+    command accepts; DIR/optimisation.json records how it was found, DIR/pareto.csv the Pareto
+    set. If no trial meets every constraint, best.toml is the least-violating design and is
+    reported NOT feasible. Exit status 3 if some trials failed (all outputs still written).
+    """
+    from enginemount.report.study import write_study_report
+    from enginemount.studies.optimise import check_output, load_optimisation_study, optimise
+    from enginemount.studies.runner import cluster_client
+
+    check_workers(workers)
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers: only for the local cluster; an existing cluster (--scheduler) has its own workers")
+    if not Path(spec).is_file():
+        raise InputError(f"SPEC = {spec!r}: no such study file")
+    study, optimisation = load_optimisation_study(spec)
+    check_output(out, resume)
+    command = "enginemount " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    with cluster_client(scheduler, workers) as client, progress_runner("trials", quiet) as progress:
+        result = optimise(study, optimisation, out, client, resume=resume, command=command, progress=progress)
+    if not no_report:
+        write_study_report(out)
+    best = result.record["best"]
+    if not quiet:
+        click.echo(
+            f"{result.computed} trial(s) computed, {result.reused} read back from {out}, {len(result.failed)} failed, "
+            f"in {result.seconds:.1f} s ({result.record['sampler_class']}, seed {optimisation.seed})"
+        )
+        if best:
+            objectives = ", ".join(f"{k} = {v:.6g}" for k, v in best["objectives"].items() if v is not None)
+            click.echo(f"best: {best['design']} (trial {best['trial']}): {objectives}")
+            for c in best["constraints"]:
+                click.echo(f"  {c['text']}: {c['value']:.6g} {'met' if c['met'] else 'NOT met'}")
+            if result.pareto:
+                click.echo(f"Pareto set: {len(result.pareto)} design(s) in {Path(out) / 'pareto.csv'}")
+            click.echo(f"written: {Path(out) / 'best.toml'}, {Path(out) / 'optimisation.json'}")
+    if best and not best["feasible"]:
+        click.echo("warning: no trial met every constraint; best.toml is the least-violating design (NOT feasible)",
+                   err=True)  # fmt: skip
+    if not best:
+        click.echo("error: no trial gave every objective; no best.toml written", err=True)
+    if result.failed:
+        click.echo(f"error: {len(result.failed)} trial(s) failed:", err=True)
+        for design, message in result.failed:
+            click.echo(f"  {design}: {message}", err=True)
+        sys.exit(EXIT_POINTS_FAILED)
