@@ -153,3 +153,78 @@ def test_hill_multipliers_against_a_monodromy_matrix(branch_h7) -> None:
         assert r.multipliers is not None
         got = np.sort_complex(np.asarray(r.multipliers))
         np.testing.assert_allclose(got, np.sort_complex(exact), atol=1e-6)
+
+
+# ----------------------------------------------------------------------------------- with shooting
+def shooting_problem(system: rs.ReferenceSystem, rtol: float = 1e-10):  # type: ignore[no-untyped-def]
+    sh = pytest.importorskip("enginemount.solvers.shooting")
+    return sh.ShootingProblem(system, settings=sh.ShootingSettings(rtol=rtol, atol=rtol * 1e-2))
+
+
+def test_harmonic_balance_converges_to_the_shooting_orbit(branch_h7) -> None:
+    """Shooting corrected from HB's y(0) moves it by less than HB's truncation (H = 7: the
+    harmonics fall like eps^k / 32^k, eps = 0.06, so |a_9| < 1e-12 of a_1)."""
+    problem, branch = branch_h7
+    shooting = shooting_problem(system())
+    rows = ct.resample(branch, [0.9, 1.022, 1.15], ct.ContinuationSettings(tolerance=1e-11, stability=False))
+    assert len(rows) == 5
+    for r in rows:
+        x_hb = problem.initial_state(r.x) / SCALE
+        result = ct.correct(shooting, x_hb, r.parameter, ct.ContinuationSettings(tolerance=1e-10))
+        assert result.converged
+        assert np.max(np.abs(result.x - x_hb)) < 1e-7 * np.max(np.abs(x_hb))
+
+
+def test_shooting_continuation_finds_the_same_folds_and_stability(branch_h7) -> None:
+    _, hb_branch = branch_h7
+    shooting = shooting_problem(system())
+    settings = ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.3, max_parameter_step=0.01)
+    x0 = np.array([duffing_start(1.0), 0.0])
+    branch = ct.continue_branch(shooting, x0, 1.0, 1.03, settings)
+    assert branch.points[-1].parameter == 1.03 and not branch.events_of("failure")
+    folds = sorted(e.parameter for e in branch.events_of("fold"))
+    np.testing.assert_allclose(folds, sorted(e.parameter for e in hb_branch.events_of("fold")), atol=1e-7)
+    fold_index = sorted(e.index for e in branch.events_of("fold"))
+    for i, p in enumerate(branch.points):
+        if i not in fold_index:
+            assert p.stable == (not fold_index[0] < i < fold_index[1])
+        # Liouville: the product of the multipliers is exp(-c T) (to the integrator's error:
+        # the monodromy is the numerical map's, rtol 1e-10 over a period; 5e-7 seen in the twin well)
+        assert p.multipliers is not None
+        det = np.prod(p.multipliers).real
+        assert det == pytest.approx(math.exp(-2 * ZETA * W0 * 2 * math.pi / p.parameter), rel=1e-5)
+
+
+def duffing_start(w: float) -> float:
+    """x(0) / SCALE of the first-harmonic orbit at w (lowest amplitude, its phase ignored: Newton
+    corrects it)."""
+    return float(rs.duffing_amplitudes(w, ZETA, W0, ALPHA, FORCE)[0]) / SCALE
+
+
+def test_period_doubling_of_the_twin_well_duffing_and_its_period_two_branch() -> None:
+    """x'' + 0.3 x' - x + x^3 = gamma cos(1.2 t), continued in gamma from 0.2 (Guckenheimer &
+    Holmes, *Nonlinear Oscillations, Dynamical Systems, and Bifurcations of Vector Fields*, 1983,
+    section 2.2, Fig. 2.2.5: a period-1 orbit in one well at gamma = 0.20, period 2 at 0.28,
+    period 4 at 0.29): the period doubling lies in (0.20, 0.28), the period-2 branch it gives
+    doubles again in (0.28, 0.29)."""
+    delta, w = 0.3, 1.2
+    problem = shooting_problem(rs.duffing(delta, -1.0, 1.0, 0.2, frequency=w, parameter="force"))
+    settings = ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2, max_parameter_step=0.01)
+    branch = ct.continue_branch(problem, np.array([1.0, 0.0]), 0.2, 0.3, settings)
+    (pd,) = branch.events_of("period-doubling")
+    assert 0.20 < pd.parameter < 0.28
+    mu = branch.points[pd.index].multipliers
+    assert mu is not None and np.min(np.abs(mu + 1.0)) < 1e-5  # located where a multiplier is -1
+    for p in branch.points:
+        assert p.stable == (p.parameter < pd.parameter) or abs(p.parameter - pd.parameter) < 1e-9
+        assert np.prod(p.multipliers).real == pytest.approx(math.exp(-delta * 2 * math.pi / w), rel=1e-5)
+    two = ct.switch_period_doubling(branch, pd, 0.2, 0.3, settings)
+    assert two.period_multiple == 2 and not two.events_of("failure") and two.points[-1].parameter == 0.3
+    doubled = problem.period_doubled()
+    for p in two.points:
+        assert np.max(np.abs(doubled.residual(p.x, p.parameter))) < 1e-8  # 2T-periodic
+        assert np.max(np.abs(problem.residual(p.x, p.parameter))) > 1e-2  # and not T-periodic
+        assert np.prod(p.multipliers).real == pytest.approx(math.exp(-delta * 4 * math.pi / w), rel=1e-5)
+    (pd2,) = two.events_of("period-doubling")
+    assert 0.28 < pd2.parameter < 0.29
+    assert all(p.stable for p in two.points if p.parameter < pd2.parameter - 1e-9)

@@ -169,7 +169,8 @@ class HarmonicBalanceProblem:
     :func:`default_samples`); ``multipliers``: ``"none"`` or ``"hill"`` (module docstring);
     ``floquet``: a callable (y(0), parameter) -> multipliers used instead; ``invariants`` and
     ``invariant_values`` (default zero): conserved linear combinations pinned (module
-    docstring). Counters
+    docstring; default: the system's own ``invariants`` and ``invariant_values`` if it has
+    them). Counters
     ``residuals`` and ``linearisations`` are kept for the benchmarks.
     """
 
@@ -205,6 +206,9 @@ class HarmonicBalanceProblem:
         self.tau = 2.0 * math.pi * np.arange(self.samples) / self.samples
         self.residuals = 0
         self.linearisations = 0
+        if invariants is None:  # a system may carry its own (shooting's ForcedSystem does)
+            invariants = getattr(system, "invariants", None)
+            invariant_values = getattr(system, "invariant_values", None)
         self.invariants = None if invariants is None else np.atleast_2d(np.asarray(invariants, dtype=float))
         self.invariant_values = invariant_values
         self._pin: tuple[np.ndarray, np.ndarray] | None = None

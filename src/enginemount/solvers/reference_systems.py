@@ -68,6 +68,8 @@ class ReferenceSystem:
     scale: np.ndarray
     n_kinematic: int
     n_outputs: int
+    invariants: np.ndarray | None = None  # conserved linear combinations (rows, y-coordinates)
+    invariant_values: np.ndarray | None = None
 
 
 Packing = tuple[Callable[[float], np.ndarray], Callable[[float], float]]
