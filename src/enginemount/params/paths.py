@@ -30,8 +30,10 @@ from pydantic import BaseModel
 
 from enginemount.errors import ParameterError
 
-#: A path's part: a field name or key (str), a list index (int), or the wildcard.
+#: A path's part: a field name or key (str), a list index (int), or a wildcard: ``WILDCARD``
+#: in place of a name (any key), ``ANY_INDEX`` in place of an index (any index).
 WILDCARD = "*"
+ANY_INDEX = "[*]"
 Part = str | int
 
 _TOKEN = re.compile(r"\.?([A-Za-z_][A-Za-z0-9_\-]*|\*)|\[(\d+|\*)\]")
@@ -60,11 +62,16 @@ def parse(path: str) -> tuple[Part, ...]:
         if name is not None:
             parts.append(name)
         else:
-            parts.append(WILDCARD if index == WILDCARD else int(index))
+            parts.append(ANY_INDEX if index == WILDCARD else int(index))
         position = match.end()
     if not parts or not isinstance(parts[0], str):
         raise ParameterError(f"{path!r}: not a parameter path; it must start with a field name, e.g. body.sprung_mass")
     return tuple(parts)
+
+
+def has_wildcard(parts: tuple[Part, ...]) -> bool:
+    """Whether a parsed path holds a wildcard (``*`` or ``[*]``)."""
+    return WILDCARD in parts or ANY_INDEX in parts
 
 
 def format_path(parts: tuple[Part, ...]) -> str:
@@ -73,8 +80,8 @@ def format_path(parts: tuple[Part, ...]) -> str:
     for part in parts:
         if isinstance(part, int):
             text += f"[{part}]"
-        elif part == WILDCARD and text.endswith("]"):
-            text += "[*]"
+        elif part == ANY_INDEX:
+            text += ANY_INDEX
         else:
             text = f"{text}.{part}" if text else part
     return text
@@ -108,7 +115,7 @@ def expand(parameters: Any, path: str) -> list[str]:
             return
         part, tail = rest[0], rest[1:]
         deepest.append((len(done), done, node))
-        if part == WILDCARD:
+        if part in (WILDCARD, ANY_INDEX):
             if isinstance(node, dict):
                 for key in node:
                     walk(node[key], (*done, key), tail)
@@ -135,7 +142,7 @@ def expand(parameters: Any, path: str) -> list[str]:
     else:
         allowed = f"{at} is a single value"
     shown = f"[{missing}]" if isinstance(missing, int) else missing
-    what = "matches nothing" if WILDCARD in parts else "is not a parameter"
+    what = "matches nothing" if has_wildcard(parts) else "is not a parameter"
     raise ParameterError(f"{path!r} {what}: no {shown!r} at {at}; {allowed}")
 
 
@@ -143,7 +150,7 @@ def get(parameters: Any, path: str) -> Any:
     """The value at a concrete ``path`` of a validated set (SI; a vector as a list)."""
     node = _tree(parameters)
     for part in parse(path):
-        if part == WILDCARD:
+        if part in (WILDCARD, ANY_INDEX):
             raise ParameterError(f"{path!r}: get takes a concrete path; expand the wildcard first (expand)")
         try:
             node = node[part]
@@ -167,7 +174,7 @@ def set_in_table(table: Mapping[str, Any], values: Mapping[str, Any], source: st
     out: dict[str, Any] = copy.deepcopy(dict(table))
     for path, value in values.items():
         parts = parse(path)
-        if WILDCARD in parts:
+        if has_wildcard(parts):
             raise ParameterError(f"{path!r}: a wildcard path; expand it against the validated set first (expand)")
         _set(out, parts, value, path, source)
     return out
@@ -226,10 +233,10 @@ def replace(
     from enginemount.params.loading import from_dict
 
     concrete: dict[str, Any] = {}
-    wildcards = any(WILDCARD in parse(path) for path in values)
+    wildcards = any(has_wildcard(parse(path)) for path in values)
     base = from_dict(dict(table), kind, origin) if wildcards else None  # type: ignore[arg-type]
     for path, value in values.items():
-        if WILDCARD in parse(path):
+        if has_wildcard(parse(path)):
             for target in expand(base, path):
                 concrete[target] = value
         else:

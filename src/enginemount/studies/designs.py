@@ -13,7 +13,9 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
+import json
 import math
 import tomllib
 from dataclasses import dataclass
@@ -23,7 +25,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel
 
-from enginemount.errors import EngineMountError, InputError, ParameterError
+from enginemount.errors import InputError, ParameterError
 from enginemount.params import loading, paths
 from enginemount.params.fields import unit_of
 from enginemount.studies.spec import (
@@ -66,10 +68,18 @@ def _absolute_bases(table: dict[str, Any]) -> dict[str, Any]:
     if isinstance(mounts, dict):
         for mount in mounts.values():
             hydraulic = mount.get("hydraulic") if isinstance(mount, dict) else None
-            base = hydraulic.get("base") if isinstance(hydraulic, dict) else None
+            if not isinstance(hydraulic, dict):
+                continue
+            base = hydraulic.get("base")
             if isinstance(base, str) and base not in loading.builtin_names("mount") and Path(base).is_file():
                 hydraulic["base"] = str(Path(base).resolve())
     return table
+
+
+@functools.lru_cache(maxsize=8)
+def _validated(table_json: str, origin: str) -> loading.ParameterSet:
+    """The base vehicle validated (kept for the next study on the same table: an optimiser, tests)."""
+    return loading.from_dict(json.loads(table_json), "vehicle", origin)
 
 
 def _unit(model: BaseModel, target: str) -> str:
@@ -97,7 +107,8 @@ def _variable(index: int, spec: VariableSpec, base: loading.ParameterSet) -> Var
     try:
         targets = paths.expand(base, spec.path)
     except ParameterError as exc:
-        raise ValueError(f"{where}.path = {spec.path!r}: {exc.problems[0].split(': ', 1)[-1]}") from None
+        problem = exc.problems[0].removeprefix(f"{spec.path!r} ")
+        raise ValueError(f"{where}.path = {spec.path!r}: {problem}") from None
     values = []
     for target in targets:
         value = paths.get(base, target)
@@ -109,7 +120,7 @@ def _variable(index: int, spec: VariableSpec, base: loading.ParameterSet) -> Var
         values.append(float(value))
     model = base.model
     unit = _unit(model, targets[0])
-    wildcard = paths.WILDCARD in paths.parse(spec.path)
+    wildcard = paths.has_wildcard(paths.parse(spec.path))
     factor = spec.scale is not None and wildcard
     parameters: dict[str, float] = {}
     if spec.scale is not None:
@@ -159,11 +170,12 @@ def resolve(file: StudyFile, text: str = "", path: Path | None = None) -> StudyS
 
     source = str(path) if path is not None else "<study>"
     origin, table = _vehicle(file, path)
-    base = loading.from_dict(table, "vehicle", origin)
+    base = _validated(json.dumps(table, sort_keys=True, default=str), origin)
     problems: list[str] = []
     mounts = file.study.mounts
     if mounts is not None and mounts not in mount_types.names():
         problems.append(f"study.mounts = {mounts!r}: not a mount type; the types are: {', '.join(mount_types.names())}")
+        mounts = None
     variables: list[Variable] = []
     seen: dict[str, int] = {}
     for i, spec in enumerate(file.variables):
@@ -338,24 +350,37 @@ def design_parameters(spec: StudySpec, design: str, values: dict[str, float]) ->
     return loading.from_dict(design_table(spec, design, values), "vehicle", origin=f"design {design}")
 
 
-def write_design(spec: StudySpec, design: str, values: dict[str, float], folder: str | Path) -> Path:
-    """Write ``folder/<design>.toml`` (validated first, atomic); its path."""
-    from enginemount.params.writing import write_parameter_file
-
-    out = Path(folder) / f"{design}.toml"
-    header = (
+def _header(spec: StudySpec, design: str, values: dict[str, float]) -> str:
+    return (
         f"Written by enginemount study run: design {design} of study {spec.name!r}.\n"
         f"The base vehicle {spec.vehicle_origin} with: "
         + ", ".join(f"{v.path} = {values[v.path]:.10g}" for v in spec.variables)
     )
-    write_parameter_file(design_table(spec, design, values), "vehicle", out, header)
+
+
+def design_file(spec: StudySpec, design: str, values: dict[str, float]) -> tuple[str, loading.ParameterSet]:
+    """Design ``design``'s vehicle file as text (what :func:`write_design` writes) and its validated set."""
+    import tomli_w
+
+    table = design_table(spec, design, values)
+    parameters = loading.from_dict(table, "vehicle", origin=f"design {design}")
+    comment = "".join(f"# {line}\n" for line in _header(spec, design, values).splitlines())
+    return comment + tomli_w.dumps(table), parameters
+
+
+def write_design(spec: StudySpec, design: str, values: dict[str, float], folder: str | Path) -> Path:
+    """Write ``folder/<design>.toml`` (validated first, atomic; the text of :func:`design_file`); its path."""
+    from enginemount.params.writing import write_parameter_file
+
+    out = Path(folder) / f"{design}.toml"
+    write_parameter_file(design_table(spec, design, values), "vehicle", out, _header(spec, design, values))
     return out
 
 
 __all__ = [
     "Designs",
-    "EngineMountError",
     "assignments",
+    "design_file",
     "design_parameters",
     "design_table",
     "resolve",

@@ -65,6 +65,9 @@ class DesignResult:
         Wall time of the evaluation.
     worker
         ``host:pid`` of the process that ran it.
+    vehicle_file
+        The design's vehicle file as text (``DIR/designs/<design>.toml``); '' if the design's
+        values do not make a valid vehicle.
     """
 
     design: str
@@ -77,6 +80,7 @@ class DesignResult:
     sweeps: dict[str, SweepData] = field(default_factory=dict)
     seconds: float = 0.0
     worker: str = ""
+    vehicle_file: str = ""
 
     @property
     def ok(self) -> bool:
@@ -101,22 +105,25 @@ def evaluate_design(spec: StudySpec, design_id: str, values: dict[str, float]) -
         ``status`` ``"ok"``, or ``"failed"`` with the reason (an exception while building or
         analysing the design, or sweep points that failed: their data is kept, NaN there).
     """
+    from enginemount.studies.designs import design_file
+
     start = time.perf_counter()
     worker = f"{os.uname().nodename}:{os.getpid()}"
     values = {k: float(v) for k, v in values.items()}
     nan_metrics = dict.fromkeys(spec.metrics, math.nan)
+    text = ""
     try:
-        outcome = _evaluate(spec, design_id, values)
+        text, parameters = design_file(spec, design_id, values)
+        metrics, modes, static, sweeps, failures = _evaluate(spec, parameters.model)
     except Exception as exc:  # a failing design is recorded, never ends the study
-        message = _message(exc)
+        seconds = time.perf_counter() - start
         return DesignResult(
-            design_id, values, FAILED, message, nan_metrics, seconds=time.perf_counter() - start, worker=worker
+            design_id, values, FAILED, _message(exc), nan_metrics, seconds=seconds, worker=worker, vehicle_file=text
         )
-    metrics, modes, static, sweeps, failures = outcome
     status, message = (FAILED, failures) if failures else (OK, "")
     return DesignResult(
         design_id, values, status, message, {**nan_metrics, **metrics}, modes, static, sweeps,
-        time.perf_counter() - start, worker,
+        time.perf_counter() - start, worker, text,
     )  # fmt: skip
 
 
@@ -130,16 +137,12 @@ def _message(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {' '.join(str(exc).split())}{where}"
 
 
-def _evaluate(
-    spec: StudySpec, design_id: str, values: dict[str, float]
-) -> tuple[dict[str, float], Any, Any, dict[str, SweepData], str]:
+def _evaluate(spec: StudySpec, vehicle: Any) -> tuple[dict[str, float], Any, Any, dict[str, SweepData], str]:
     from enginemount.analyses import modes as modes_module
     from enginemount.analyses.metrics import design_metrics
     from enginemount.model import vehicle as vm
     from enginemount.params.schema import VehicleParameters
-    from enginemount.studies.designs import design_parameters
 
-    vehicle = design_parameters(spec, design_id, values).model
     assert isinstance(vehicle, VehicleParameters)
     mounts = spec.file.study.mounts
     metrics: dict[str, float] = {}
@@ -204,12 +207,14 @@ def _sweep(spec: StudySpec, name: str, vehicle: Any) -> SweepData:
         assert road is not None
         speed = road.vehicle_speed if road.road_phase == "wheelbase-delay" else None
         result = road_sweep(
-            vehicle, grid, mount_types=types, amplitude=road.amplitude, road_phase=road.road_phase,
+            vehicle, grid.tolist(), mount_types=types, amplitude=road.amplitude, road_phase=road.road_phase,
             vehicle_speed=speed, method=road.method, settings=settings, workers=1,
         )  # fmt: skip
         axis, harmonic = "frequency", "harmonic"
     else:
-        result = engine_sweep(vehicle, grid, mount_types=types, method=analysis.method, settings=settings, workers=1)
+        result = engine_sweep(
+            vehicle, grid.tolist(), mount_types=types, method=analysis.method, settings=settings, workers=1
+        )
         axis, harmonic = "engine_speed", "order"
     one = result.isel(mount_type=0)
     quantities = tuple(str(q) for q in result.data_vars if f"{q}_phase" in result.data_vars)

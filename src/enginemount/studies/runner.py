@@ -1,17 +1,42 @@
-"""Running a study on dask.distributed (docs/studies.md, "Running a study"). Work in progress."""
+"""Running a study on dask.distributed (docs/studies.md, "Running a study").
+
+:func:`run_study` samples the designs, checks or creates the output folder
+(:class:`~enginemount.studies.store.StudyStore`), sends every design not yet done as one task
+(:func:`~enginemount.studies.evaluate.evaluate_design`, ``client.submit``) and stores each
+result as it comes back (``as_completed``), in the order they finish. The cluster is, by
+default, a ``LocalCluster`` of worker processes with one thread each (the compiled code is
+loaded from its on-disk cache by each worker), or an existing cluster given by its scheduler's
+address or a ``distributed.Client``.
+"""
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import math
+import os
+import time
+import uuid
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from enginemount.errors import InputError
+from enginemount.studies.designs import sample
+from enginemount.studies.evaluate import FAILED, DesignResult, evaluate_design
 from enginemount.studies.spec import StudySpec
+from enginemount.studies.store import FAILURES_FILE, IDENTITY_FILE, StudyStore, existing_outputs
 
 
 @dataclass(frozen=True)
 class StudySummary:
-    """What a run did: designs in the study, computed now, already done before, failed (in all)."""
+    """What a run did.
+
+    ``total`` designs in the study, ``computed`` in this run, ``skipped`` (already in the folder
+    on a resume), ``failed`` (in the whole folder, with ``failures`` their (design, message)),
+    ``seconds`` of wall time.
+    """
 
     total: int
     computed: int
@@ -23,8 +48,64 @@ class StudySummary:
 
 
 def check_output(spec: StudySpec, out: str | Path, resume: bool) -> Path:
-    """Check the output folder before anything runs (to be completed)."""
-    return Path(out)
+    """The output folder, checked before anything runs or is written.
+
+    A new run needs a folder that holds no study outputs (it may exist, empty or with other
+    files); ``--resume`` needs one that holds a study. Raises InputError naming ``--out``.
+    """
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"--out = {str(out)!r}: exists and is not a folder")
+    parent = folder.parent if str(folder.parent) else Path(".")
+    if not folder.exists() and not parent.is_dir():
+        raise InputError(f"--out = {str(out)!r}: folder {str(parent)!r} does not exist")
+    writable = folder if folder.exists() else parent
+    if not os.access(writable, os.W_OK):
+        raise InputError(f"--out = {str(out)!r}: {str(writable)!r} is not writable")
+    found = existing_outputs(folder) if folder.exists() else []
+    if resume and IDENTITY_FILE not in found:
+        raise InputError(
+            f"--resume: --out = {str(out)!r} holds no study ({IDENTITY_FILE} missing); run without --resume"
+        )
+    if not resume and found:
+        raise InputError(
+            f"--out = {str(out)!r}: already holds a study ({', '.join(found)}); continue it with --resume, or give "
+            "another folder"
+        )
+    return folder
+
+
+@contextlib.contextmanager
+def cluster_client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
+    """A ``distributed.Client``: on the scheduler at ``scheduler``, or on a new ``LocalCluster`` of
+    ``workers`` processes (default: the CPU count) with one thread each; closed on exit."""
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler = {scheduler!r}: cannot connect ({exc})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if workers is not None and workers < 1:
+        raise InputError(f"--workers = {workers}: must be >= 1")
+    cluster = LocalCluster(
+        n_workers=workers or os.cpu_count() or 1,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
 
 
 def run_study(
@@ -33,8 +114,77 @@ def run_study(
     client: Any = None,
     workers: int | None = None,
     resume: bool = False,
-    progress: Any = None,
+    progress: Callable[[int, int], None] | None = None,
     scheduler: str | None = None,
 ) -> StudySummary:
-    """Run every design of ``spec`` into ``out`` (to be completed)."""
-    raise NotImplementedError("study run: being written (issue 11)")
+    """Run every design of ``spec`` not yet in ``out`` (module docstring; docs/studies.md).
+
+    Parameters
+    ----------
+    spec
+        The resolved study (:func:`enginemount.studies.spec.load_study`).
+    out
+        The output folder (layout: :mod:`enginemount.studies`).
+    client
+        A ``distributed.Client`` to run on (left open); default: one made here, on
+        ``scheduler`` or on a local cluster of ``workers`` processes, and closed at the end.
+    resume
+        Continue the study in ``out``: its identity must be the spec's (InputError naming the
+        differences otherwise); designs already done or failed are not computed again.
+    progress
+        Called as ``progress(done, to_do)`` before the first design and after each.
+
+    Returns
+    -------
+    StudySummary
+        Counts, time and the failed designs with their messages. A failing design never
+        raises: it is recorded and the others go on.
+    """
+    start = time.perf_counter()
+    folder = check_output(spec, out, resume)
+    designs = sample(spec)
+    store = StudyStore.reopen(folder, spec, designs) if resume else None
+    pending = store.pending() if store is not None else list(range(len(designs.ids)))
+    computed = 0
+    needs = contextlib.nullcontext(client) if client is not None or not pending else cluster_client(scheduler, workers)
+    with needs as active:
+        if store is None:
+            store = StudyStore.create(folder, spec, designs)
+        if progress is not None:
+            progress(0, len(pending))
+        if pending:
+            from distributed import as_completed
+
+            spec_future = active.scatter(spec, broadcast=True, hash=False)
+            run = uuid.uuid4().hex[:8]
+            futures: dict[Any, int] = {}
+            for k in pending:
+                design = designs.ids[k]
+                future = active.submit(
+                    evaluate_design, spec_future, design, designs.row(k, spec), key=f"design-{design}-{run}", pure=False
+                )
+                futures[future] = k
+            for future in as_completed(list(futures)):
+                k = futures.pop(future)
+                try:
+                    result = future.result()
+                except Exception as exc:  # the task itself died (a worker lost): recorded as failed
+                    result = DesignResult(
+                        designs.ids[k], designs.row(k, spec), FAILED, f"the task failed: {type(exc).__name__}: {exc}",
+                        dict.fromkeys(spec.metrics, math.nan),
+                    )  # fmt: skip
+                store.write(result, result.vehicle_file or None)
+                future.release()
+                computed += 1
+                if progress is not None:
+                    progress(computed, len(pending))
+    failures = store.failures()
+    return StudySummary(
+        total=len(designs.ids),
+        computed=computed,
+        skipped=len(designs.ids) - len(pending),
+        failed=len(failures),
+        seconds=time.perf_counter() - start,
+        failures=failures,
+        failures_path=folder / FAILURES_FILE if failures else None,
+    )
