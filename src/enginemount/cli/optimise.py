@@ -56,7 +56,10 @@ def optimise_command(
         raise InputError(f"SPEC = {spec!r}: no such study file")
     study, optimisation = load_optimisation_study(spec)
     check_output(out, resume)
-    command = "enginemount " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    words = ["enginemount", "optimise", spec, "--out", out]
+    words += ["--scheduler", scheduler] if scheduler is not None else []
+    words += ["--workers", str(workers)] if workers is not None else []
+    command = " ".join(shlex.quote(w) for w in words + (["--resume"] if resume else []))
     with cluster_client(scheduler, workers) as client, progress_runner("trials", quiet) as progress:
         result = optimise(study, optimisation, out, client, resume=resume, command=command, progress=progress)
     if not no_report:
