@@ -326,3 +326,30 @@ def test_morris_on_a_real_study_equals_the_elementary_effects_by_hand(tmp_path: 
     # a stiffer mount lowers the static deflection of the engine on it: a signed effect that is not 0
     assert all(math.isfinite(result.indices[m][v]["mu_star"]) for m in folder.metrics for v in folder.variables)
     assert "Sensitivity: Morris screening" in (out / "report.html").read_text()
+
+
+def test_sobol_on_a_real_study_equals_salib_on_its_csv(tmp_path: Path, scheduler: str) -> None:
+    from SALib.analyze import sobol
+
+    from enginemount.studies.sensitivity import analyse_study
+
+    spec = tmp_path / "sobol.toml"
+    spec.write_text(
+        MORRIS.replace('name = "morris"', 'name = "sobol"').replace(
+            'kind = "morris"\ntrajectories = 3\nlevels = 4', 'kind = "saltelli"\nbase_samples = 4\nsecond_order = false'
+        )
+    )
+    out = tmp_path / "sobol"
+    code, output = _run("study", "run", str(spec), "--out", str(out), "--scheduler", scheduler, "--quiet")
+    assert code == 0, output
+    rows = sorted(_rows(out), key=lambda r: r["design"])  # the sampler's order
+    assert len(rows) == 4 * (2 + 2)
+    result = analyse_study(out, seed=3)
+    problem = {"num_vars": 2, "names": ["a", "b"], "bounds": [[0.0, 1.0]] * 2}
+    for metric in ("engine_mode_1_hz", "max_static_deflection_m"):
+        y = np.array([float(r[metric]) for r in rows])
+        direct = sobol.analyze(problem, y, calc_second_order=False, seed=3, num_resamples=200)
+        for j, path in enumerate(("mounts.right.rates[2]", "mounts.rear.rates[2]")):
+            assert result.indices[metric][path]["S1"] == pytest.approx(direct["S1"][j], rel=1e-12)
+            assert result.indices[metric][path]["ST"] == pytest.approx(direct["ST"][j], rel=1e-12)
+            assert result.indices[metric][path]["ST_conf"] == pytest.approx(direct["ST_conf"][j], rel=1e-12)

@@ -1,0 +1,169 @@
+"""Benchmark: design studies on dask.distributed, 1 against 2 workers (run by hand, not in the tests).
+
+    python benchmarks/bench_study.py [--quick] [--designs 200] [--nonlinear-designs 100]
+                                     [--nonlinear-points 5] [--json FILE]
+
+On the default vehicle ``paper``, a Latin hypercube over the three mounts' axial rates
+(rates[2], +-30 % of the default's), every design evaluated as one task of
+``enginemount study run`` (:func:`enginemount.studies.runner.run_study`):
+
+(a) the linear study: ``modes``, ``static``, the linear road sweep (5 mm in-phase, 5-15 Hz,
+    21 points) and the design metrics (engine modes, static deflection, peak transmitted force,
+    torque roll axis), ``--designs`` designs (200) on a local cluster of 1 worker process and of
+    2; it prints each wall time, designs per second and the parallel efficiency
+    E = T1 / (2 T2) (the target is at least 80 %);
+(b) the nonlinear study: the same variables with the time-marching road sweep (periodic steady
+    state of the nonlinear model at each frequency, hydraulic mounts) on a modest grid of
+    ``--nonlinear-points`` frequencies (5), linearly from 6 to 14 Hz around the engine modes, and
+    the peak of ``transmitted_force_z`` over it; ``--nonlinear-designs`` designs (100) on 2
+    workers.
+
+Each cluster is started, and every worker has evaluated one design (the compiled code loaded
+from its cache), before the clock starts: the times are the study's, not the cluster's start.
+The load average of the machine is printed beside the times (a shared machine makes the
+efficiency look worse than it is). ``--quick`` runs 40 linear designs and 10 nonlinear ones on 3
+frequencies. The last line is ``efficiency: <E> linear_designs_per_s_2w: <rate>
+nonlinear_s: <seconds>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from enginemount.studies.designs import resolve
+from enginemount.studies.spec import StudySpec, validate_study_table
+
+METRICS = [
+    *(f"engine_mode_{k}_hz" for k in range(1, 7)),
+    "max_static_deflection_m",
+    "peak_transmitted_force_z_n",
+    "torque_roll_axis_angle_deg",
+]
+
+
+def study(designs: int, nonlinear: bool, points: int) -> StudySpec:
+    """The benchmark's study (module docstring)."""
+    variables = [{"path": f"mounts.{m}.rates[2]", "scale": [0.7, 1.3]} for m in ("right", "rear", "left")]
+    if nonlinear:
+        analyses: dict[str, Any] = {
+            "road": {"method": "time", "amplitude": "5 mm", "freq_min": "6 Hz", "freq_max": "14 Hz",
+                     "points": points, "spacing": "linear"},
+        }  # fmt: skip
+        metrics = ["peak:transmitted_force_z:6:14"]
+        mounts = "hydraulic"
+    else:
+        analyses = {
+            "modes": True,
+            "static": True,
+            "road": {"method": "linear", "amplitude": "5 mm", "freq_min": "5 Hz", "freq_max": "15 Hz",
+                     "points": 21, "spacing": "linear"},
+        }  # fmt: skip
+        metrics = METRICS
+        mounts = "hydraulic"
+    table = {
+        "study": {"name": "bench-nonlinear" if nonlinear else "bench-linear", "vehicle": "paper", "mounts": mounts},
+        "variables": variables,
+        "sampler": {"kind": "latin-hypercube", "designs": designs, "seed": 1},
+        "analyses": analyses,
+        "metrics": metrics,
+    }
+    return resolve(validate_study_table(table), text="# benchmarks/bench_study.py\n")
+
+
+def _warm(client: Any, spec: StudySpec) -> None:
+    """Every worker evaluates one design (its compiled code loaded) before the clock starts."""
+    from enginemount.studies.designs import sample
+    from enginemount.studies.evaluate import evaluate_design
+
+    designs = sample(spec)
+    workers = list(client.scheduler_info()["workers"])
+    futures = [
+        client.submit(evaluate_design, spec, "warm", designs.row(0, spec), workers=[w], pure=False) for w in workers
+    ]
+    for future in futures:
+        future.result()
+
+
+def timed_run(spec: StudySpec, workers: int) -> dict[str, Any]:
+    """One study on a fresh local cluster of ``workers`` processes: wall time, rate, load."""
+    from distributed import Client, LocalCluster
+
+    from enginemount.studies.runner import run_study
+
+    with (
+        LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                     silence_logs=logging.ERROR) as cluster,
+        Client(cluster) as client,
+        tempfile.TemporaryDirectory() as folder,
+    ):  # fmt: skip
+        _warm(client, spec)
+        load_before = os.getloadavg()[0]
+        start = time.perf_counter()
+        summary = run_study(spec, Path(folder) / "study", client=client)
+        seconds = time.perf_counter() - start
+        load_after = os.getloadavg()[0]
+    return {
+        "workers": workers,
+        "designs": summary.total,
+        "failed": summary.failed,
+        "seconds": round(seconds, 3),
+        "designs_per_s": round(summary.total / seconds, 3),
+        "load_average_1min": [round(load_before, 2), round(load_after, 2)],
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="40 linear designs, 10 nonlinear on 3 frequencies")
+    parser.add_argument("--designs", type=int, default=200, help="designs of the linear study")
+    parser.add_argument("--nonlinear-designs", type=int, default=100, help="designs of the nonlinear study")
+    parser.add_argument("--nonlinear-points", type=int, default=5, help="frequencies of the nonlinear road sweep")
+    parser.add_argument("--json", metavar="FILE", help="write the numbers as JSON")
+    args = parser.parse_args()
+    if args.quick:
+        args.designs, args.nonlinear_designs, args.nonlinear_points = 40, 10, 3
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    print(f"machine: {platform.node()}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
+    linear = study(args.designs, False, 0)
+    runs = {}
+    for workers in (1, 2):
+        runs[workers] = timed_run(linear, workers)
+        r = runs[workers]
+        print(
+            f"linear study, {r['designs']} designs on {workers} worker(s): {r['seconds']:.2f} s, "
+            f"{r['designs_per_s']:.2f} designs/s (load {r['load_average_1min'][0]:.1f} -> "
+            f"{r['load_average_1min'][1]:.1f}), {r['failed']} failed"
+        )
+    efficiency = runs[1]["seconds"] / (2 * runs[2]["seconds"])
+    print(f"parallel efficiency on 2 workers: {100 * efficiency:.1f} % (target >= 80 %)")
+    nonlinear = timed_run(study(args.nonlinear_designs, True, args.nonlinear_points), 2)
+    print(
+        f"nonlinear road-sweep study (time marching, hydraulic mounts, {args.nonlinear_points} frequencies "
+        f"6-14 Hz), {nonlinear['designs']} designs on 2 workers: {nonlinear['seconds']:.1f} s, "
+        f"{nonlinear['designs_per_s']:.3f} designs/s (load {nonlinear['load_average_1min'][0]:.1f} -> "
+        f"{nonlinear['load_average_1min'][1]:.1f}), {nonlinear['failed']} failed"
+    )
+    result = {
+        "linear": {"1_worker": runs[1], "2_workers": runs[2], "parallel_efficiency": round(efficiency, 4)},
+        "nonlinear": {**nonlinear, "frequencies": args.nonlinear_points, "band_hz": [6.0, 14.0]},
+        "quick": args.quick,
+        "cpus": os.cpu_count(),
+    }
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+    print(
+        f"efficiency: {efficiency:.3f} linear_designs_per_s_2w: {runs[2]['designs_per_s']:.3f} "
+        f"nonlinear_s: {nonlinear['seconds']:.1f}"
+    )
+
+
+if __name__ == "__main__":
+    main()
