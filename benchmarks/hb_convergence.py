@@ -12,7 +12,8 @@ tolerance 1e-9 on the scaled residual):
 
 - from the reference orbit projected onto the H harmonics ("warm": how far HB's own orbit lies
   from the truth, and the cost of a Newton iteration), and
-- from the HB orbit at 0.98 f (a continuation step of 2 %: the cost of a converged point).
+- from the HB orbit at 0.98 f (a continuation step of 2 %, or of 0.5 % where Newton fails on
+  2 %: the cost of a converged point; a continuation's predictor would start closer).
 
 The hydraulic mounts conserve C1 P1 + C2 P2 - A_p X_e (one per mount; zero from rest), which
 makes the HB Jacobian singular; the invariants are found from the reference orbit
@@ -94,17 +95,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frequencies", default="2,10,25")
     parser.add_argument("--harmonics", default="8,16,32,64")
+    parser.add_argument(
+        "--time-only", action="store_true", help="only time marching at the sweeps' default settings, per point"
+    )
     args = parser.parse_args()
     frequencies = [float(v) for v in args.frequencies.split(",")]
     harmonics = [int(v) for v in args.harmonics.split(",")]
     model = vm.build_model(load_vehicle("paper").model, mounts="hydraulic")
+    if args.time_only:
+        default = RoadSweep({"hydraulic": model}, SweepSettings(), AMPLITUDE, "in-phase", None)
+        default.steady_state_run(("hydraulic", 5.0)).run()  # compile
+        for f in frequencies:
+            t0 = time.perf_counter()
+            response = default.steady_state_run(("hydraulic", f)).run()
+            elapsed = time.perf_counter() - t0
+            print(f"{f:5g} Hz: time marching (sweep defaults) {elapsed:.3f} s, {response.periods} periods,"
+                  f" {response.steps} steps")  # fmt: skip
+        return
     names = list(vm.output_names(model))
     n_outputs = len(names)
     tight = SteadyStateSettings(rtol=1e-9, atol=1e-11, tolerance=1e-8, samples_per_period=512, max_periods=20000)
     sweep = RoadSweep({"hydraulic": model}, SweepSettings(steady_state=tight), AMPLITUDE, "in-phase", None)
     newton = ct.ContinuationSettings(tolerance=1e-9, max_iterations=30)
     print(f"{'f Hz':>5} {'H':>3} {'n':>5} {'max err':>9} {'z err':>9} {'resid s':>8} {'lin s':>7} {'LU s':>7}"
-          f" {'warm it':>7} {'step it':>7} {'step lin':>8} {'step s':>7} conv")  # fmt: skip
+          f" {'warm it':>7} {'step':>5} {'step it':>7} {'step lin':>8} {'step s':>7} conv")  # fmt: skip
     for f in frequencies:
         t0 = time.perf_counter()
         run = sweep.steady_state_run(("hydraulic", f))
@@ -127,22 +141,26 @@ def main() -> None:
             problem = hb.HarmonicBalanceProblem(system, h * q, multiple=q, samples=samples * q, invariants=invariants)
             x0 = problem.project(np.ascontiguousarray(states[:: spp // samples]))
             t_res = timed(problem.residual, x0, f)
-            t_lin = timed(problem.linearise, x0, f)
+            t_lin = timed(problem.linearise, x0, f, repeat=1)
             lin = problem.linearise(x0, f)
-            t_lu = timed(ct._Solver, lin.jacobian)
+            t_lu = timed(ct._Solver, lin.jacobian, repeat=1)
             warm = ct.correct(problem, x0, f, newton, lin)
             hb_out = hb_outputs(problem, warm.x, f, n_outputs)
             amplitudes = np.abs(np.fft.rfft(hb_out, axis=0)[q]) * 2.0 / hb_out.shape[0]
             err, err_z = relative_errors(amplitudes, reference, names)
-            # a continuation-like step: from the orbit at 0.98 f
-            before = ct.correct(problem, x0, 0.98 * f, newton, lin)
-            t1 = time.perf_counter()
-            calls = problem.linearisations
-            stepped = ct.correct(problem, before.x, f, newton)
-            t_step = time.perf_counter() - t1
+            # a continuation-like step: from the orbit at 0.98 f (0.995 f if that fails)
+            for ratio in (0.98, 0.995):
+                before = ct.correct(problem, warm.x, ratio * f, newton, lin)
+                t1 = time.perf_counter()
+                calls = problem.linearisations
+                stepped = ct.correct(problem, before.x, f, newton)
+                t_step = time.perf_counter() - t1
+                if before.converged and stepped.converged:
+                    break
             print(
                 f"{f:5g} {h:3d} {problem.dimension:5d} {err:9.2e} {err_z:9.2e} {t_res:8.4f} {t_lin:7.3f} {t_lu:7.3f}"
-                f" {warm.iterations:7d} {stepped.iterations:7d} {problem.linearisations - calls:8d} {t_step:7.2f}"
+                f" {warm.iterations:7d} {1 - ratio:5.3f} {stepped.iterations:7d}"
+                f" {problem.linearisations - calls:8d} {t_step:7.2f}"
                 f" {warm.converged and stepped.converged}",
                 flush=True,
             )
