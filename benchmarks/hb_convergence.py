@@ -35,6 +35,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import scipy.sparse
+import scipy.sparse.linalg
 
 from enginemount.analyses.vehicle_sweeps import RoadSweep, SweepSettings
 from enginemount.model import kernels
@@ -96,6 +98,9 @@ def main() -> None:
     parser.add_argument("--frequencies", default="2,10,25")
     parser.add_argument("--harmonics", default="8,16,32,64")
     parser.add_argument(
+        "--sparse-lu", action="store_true", help="also time a sparse LU (scipy splu) of the HB Jacobian"
+    )
+    parser.add_argument(
         "--time-only", action="store_true", help="only time marching at the sweeps' default settings, per point"
     )
     args = parser.parse_args()
@@ -144,6 +149,12 @@ def main() -> None:
             t_lin = timed(problem.linearise, x0, f, repeat=1)
             lin = problem.linearise(x0, f)
             t_lu = timed(ct._Solver, lin.jacobian, repeat=1)
+            if args.sparse_lu:
+                jacobian = lin.jacobian
+                kept = np.abs(jacobian) > 1e-14 * np.abs(jacobian).max()
+                matrix = scipy.sparse.csc_matrix(np.where(kept, jacobian, 0.0))
+                t_sparse = timed(scipy.sparse.linalg.splu, matrix, repeat=1)
+                print(f"#   H = {h}: {matrix.nnz / jacobian.size:.1%} nonzero, sparse LU {t_sparse:.3f} s")
             warm = ct.correct(problem, x0, f, newton, lin)
             hb_out = hb_outputs(problem, warm.x, f, n_outputs)
             amplitudes = np.abs(np.fft.rfft(hb_out, axis=0)[q]) * 2.0 / hb_out.shape[0]
