@@ -59,7 +59,7 @@ scale = [0.9, 1.1]
 
 [sampler]
 kind = "latin-hypercube"
-designs = 8
+designs = 12
 seed = 5
 
 [analyses]
@@ -70,9 +70,11 @@ static = true
 method = "linear"
 freq_min = 5
 freq_max = 15
-points = 2000
+points = 400
 spacing = "linear"
 """
+
+N_SMALL = 12
 
 # the rear mount's areas: 1.26e-3 and 3.85e-3 m^2 in paper; each range is valid with the other at
 # base, but the decoupler at 3e-3 does not fit in a pumping area of 2.5e-3 (design d0002)
@@ -176,11 +178,11 @@ def test_killed_study_resumes_without_losing_or_repeating_a_design(killed_and_re
     out, before = run["out"], run["before"]
     assert run["code"] == 0, run["stderr"]
     committed = int(np.sum(run["status_before"] != 0))
-    assert 2 <= len(before) <= committed < 8, "the kill came after the study had finished: make the designs slower"
+    assert 2 <= len(before) <= committed < N_SMALL, "the kill came after the study had finished: make it longer"
     # the resume computed exactly the designs the killed run had not committed
-    assert f"{8 - committed} design(s) computed, {committed} already done, 0 failed of 8" in run["stdout"]
+    assert f"{N_SMALL - committed} design(s) computed, {committed} already done, 0 failed of {N_SMALL}" in run["stdout"]
     rows = _rows(out / "study.csv")
-    assert sorted(row["design"] for row in rows) == [f"d{k:04d}" for k in range(8)]  # each exactly once
+    assert sorted(row["design"] for row in rows) == [f"d{k:04d}" for k in range(N_SMALL)]  # each exactly once
     assert list(rows[0]) == [
         "design", "mounts.rear.rates[2]", "mounts.*.hydraulic.track_inertia", "engine_mode_1_hz", "engine_mode_6_hz",
         "max_static_deflection_m", "peak:transmitted_force_z:5:15", "rms:engine_z", "status", "message", "seconds",
@@ -190,9 +192,9 @@ def test_killed_study_resumes_without_losing_or_repeating_a_design(killed_and_re
         assert by_design[design] == row  # not recomputed: the same wall time and values to the last digit
     assert all(row["status"] == "ok" for row in rows)
     dataset = open_results(out)
-    assert dataset["status"].values.tolist() == [1] * 8
+    assert dataset["status"].values.tolist() == [1] * N_SMALL
     assert np.all(np.isfinite(dataset["road_amplitude"].values))
-    assert sorted(p.name for p in (out / "designs").iterdir()) == [f"d{k:04d}.toml" for k in range(8)]
+    assert sorted(p.name for p in (out / "designs").iterdir()) == [f"d{k:04d}.toml" for k in range(N_SMALL)]
     # the CSV holds what the store holds, and the variables are the store's coordinates
     for row in rows:
         stored = dataset.sel(design=row["design"])
@@ -203,7 +205,7 @@ def test_killed_study_resumes_without_losing_or_repeating_a_design(killed_and_re
 
 def test_a_design_equals_direct_runs_on_its_vehicle_file(killed_and_resumed: dict[str, Any], tmp_path: Path) -> None:
     out = killed_and_resumed["out"]
-    design = "d0005"
+    design = "d0007"
     vehicle = str(out / "designs" / f"{design}.toml")
     row = {r["design"]: r for r in _rows(out / "study.csv")}[design]
     stored = open_results(out).sel(design=design)
@@ -221,7 +223,7 @@ def test_a_design_equals_direct_runs_on_its_vehicle_file(killed_and_resumed: dic
         assert float(row[name]) == metrics[name]
 
     args = ["sweep", "road", "--vehicle", vehicle, "--mounts", "hydraulic", "--method", "linear", "--freq-min", "5",
-            "--freq-max", "15", "--points", "2000", "--spacing", "linear", "--quiet",
+            "--freq-max", "15", "--points", "400", "--spacing", "linear", "--quiet",
             "--out", str(tmp_path / "sweep")]  # fmt: skip
     result = runner.invoke(main, args)
     assert result.exit_code == 0, result.output
@@ -264,9 +266,9 @@ def test_resuming_a_finished_study_computes_nothing_and_keeps_the_failure(
 ) -> None:
     out = failing_run["out"]
     before = (out / "study.csv").read_text()
-    code, stdout, stderr = _run("study", "run", str(folder / "failing.toml"), "--out", str(out), "--resume")
-    assert code == 3, stderr
-    assert "0 design(s) computed, 4 already done, 1 failed of 4" in stdout
+    result = CliRunner().invoke(main, ["study", "run", str(folder / "failing.toml"), "--out", str(out), "--resume"])
+    assert result.exit_code == 3, result.output
+    assert "0 design(s) computed, 4 already done, 1 failed of 4" in result.stdout
     assert sorted(_rows(out / "study.csv"), key=lambda r: r["design"]) == sorted(
         csv.DictReader(before.splitlines()), key=lambda r: r["design"]
     )
@@ -277,9 +279,9 @@ def test_resuming_another_study_is_refused_naming_the_difference(failing_run: di
     changed = folder / "changed.toml"
     changed.write_text(FAILING.replace("upper = 3.0e-3", "upper = 2.0e-3"))
     before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
-    code, _, stderr = _run("study", "run", str(changed), "--out", str(out), "--resume")
-    assert code == 2
-    assert "holds another study" in stderr and "study.variables.0.upper: 0.003 -> 0.002" in stderr
+    result = CliRunner().invoke(main, ["study", "run", str(changed), "--out", str(out), "--resume"])
+    assert result.exit_code == 2
+    assert "holds another study" in result.stderr and "study.variables.0.upper: 0.003 -> 0.002" in result.stderr
     assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
 
 

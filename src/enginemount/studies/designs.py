@@ -49,7 +49,7 @@ def _vehicle(file: StudyFile, path: Path | None) -> tuple[str, dict[str, Any]]:
         candidate = Path(name).expanduser()
         if not candidate.is_absolute() and path is not None:
             candidate = path.parent / candidate
-        where = candidate
+        where = candidate.resolve() if candidate.is_file() else candidate
     try:
         location, origin = loading.locate(where, "vehicle")
     except ParameterError as exc:
@@ -170,7 +170,7 @@ def resolve(file: StudyFile, text: str = "", path: Path | None = None) -> StudyS
 
     source = str(path) if path is not None else "<study>"
     origin, table = _vehicle(file, path)
-    base = _validated(json.dumps(table, sort_keys=True, default=str), origin)
+    base = _validated(json.dumps(table, default=str), origin)
     problems: list[str] = []
     mounts = file.study.mounts
     if mounts is not None and mounts not in mount_types.names():
@@ -288,11 +288,11 @@ def unit_sample(spec: StudySpec) -> np.ndarray:
     if sampler.kind in ("latin-hypercube", "sobol"):
         from scipy.stats import qmc
 
-        rng = np.random.default_rng(sampler.seed)
         assert sampler.designs is not None
+        engine = _qmc_engine(qmc.LatinHypercube if sampler.kind == "latin-hypercube" else qmc.Sobol, d, sampler.seed)
         if sampler.kind == "latin-hypercube":
-            return np.asarray(qmc.LatinHypercube(d, rng=rng).random(sampler.designs))
-        return np.asarray(qmc.Sobol(d, scramble=True, rng=rng).random_base2(int(math.log2(sampler.designs))))
+            return np.asarray(engine.random(sampler.designs))
+        return np.asarray(engine.random_base2(int(math.log2(sampler.designs))))
     problem = {"num_vars": d, "names": [v.path for v in spec.variables], "bounds": [[0.0, 1.0]] * d}
     if sampler.kind == "saltelli":
         from SALib.sample import sobol
@@ -304,6 +304,15 @@ def unit_sample(spec: StudySpec) -> np.ndarray:
 
     levels = sampler.levels if isinstance(sampler.levels, int) else 4
     return np.asarray(morris.sample(problem, sampler.trajectories, num_levels=levels, seed=sampler.seed))
+
+
+def _qmc_engine(kind: Any, d: int, seed: int | None) -> Any:
+    """A scipy.stats.qmc engine seeded with ``seed`` (``rng=`` from scipy 1.15, ``seed=`` before)."""
+    rng = np.random.default_rng(seed)
+    try:
+        return kind(d, rng=rng)
+    except TypeError:  # scipy < 1.15
+        return kind(d, seed=rng)
 
 
 def sample(spec: StudySpec) -> Designs:

@@ -50,8 +50,9 @@ class StudySummary:
 def check_output(spec: StudySpec, out: str | Path, resume: bool) -> Path:
     """The output folder, checked before anything runs or is written.
 
-    A new run needs a folder that holds no study outputs (it may exist, empty or with other
-    files); ``--resume`` needs one that holds a study. Raises InputError naming ``--out``.
+    A new run needs a folder that holds no study (it may exist, empty or with other files, or
+    with the partial outputs of a run killed before it wrote the study's identity, which are
+    replaced); ``--resume`` needs one that holds a study. Raises InputError naming ``--out``.
     """
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
@@ -67,7 +68,7 @@ def check_output(spec: StudySpec, out: str | Path, resume: bool) -> Path:
         raise InputError(
             f"--resume: --out = {str(out)!r} holds no study ({IDENTITY_FILE} missing); run without --resume"
         )
-    if not resume and found:
+    if not resume and IDENTITY_FILE in found:
         raise InputError(
             f"--out = {str(out)!r}: already holds a study ({', '.join(found)}); continue it with --resume, or give "
             "another folder"

@@ -141,25 +141,30 @@ class StudyStore:
     # ------------------------------------------------------------------ creating and reopening
     @classmethod
     def create(cls, folder: str | Path, spec: StudySpec, designs: Designs) -> StudyStore:
-        """A new study folder: the spec's copy, its identity, the zarr store (every design pending),
-        ``study.csv`` with its header and ``designs/``. The folder may exist but must hold no
-        study outputs."""
+        """A new study folder: the zarr store (every design pending), ``study.csv`` with its header,
+        ``designs/``, the spec's copy and, last, its identity. The folder may exist but must hold
+        no study (no identity: what a run killed before writing one left is replaced)."""
         target = Path(folder)
         target.mkdir(exist_ok=True)
         (target / DESIGNS_FOLDER).mkdir(exist_ok=True)
-        with atomic_path(target / SPEC_FILE) as temporary:
-            temporary.write_text(spec.text)
-        with atomic_path(target / IDENTITY_FILE) as temporary:
-            temporary.write_text(json.dumps(identity(spec, designs), indent=1) + "\n")
+        # the identity is written last: it makes the folder a study (a run killed before it left none)
+        for leftover in (FAILURES_FILE, CSV_FILE):
+            if (target / leftover).exists():
+                (target / leftover).unlink()
         template = _template(spec, designs)
         encoding = {name: {"chunks": (1, *template[name].shape[1:])} for name in template.data_vars}
         partial = target / f".{ZARR_STORE}.part"
-        if partial.exists():
-            shutil.rmtree(partial)
+        for stale in (partial, target / ZARR_STORE):
+            if stale.exists():
+                shutil.rmtree(stale)
         template.to_zarr(str(partial), mode="w-", encoding=encoding, consolidated=False, zarr_format=3)
         os.replace(partial, target / ZARR_STORE)
         with atomic_path(target / CSV_FILE) as temporary, temporary.open("w", newline="") as handle:
             csv.writer(handle).writerow(csv_columns(spec))
+        with atomic_path(target / SPEC_FILE) as temporary:
+            temporary.write_text(spec.text)
+        with atomic_path(target / IDENTITY_FILE) as temporary:
+            temporary.write_text(json.dumps(identity(spec, designs), indent=1) + "\n")
         return cls(target, spec, designs, np.zeros(len(designs.ids), dtype=np.int8))
 
     @classmethod
