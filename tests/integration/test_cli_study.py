@@ -338,3 +338,64 @@ def test_study_schema_command(tmp_path: Path) -> None:
     schema = json.loads((tmp_path / "s.json").read_text())
     assert schema["title"] == "enginemount study file"
     assert {"study", "variables", "sampler", "analyses", "metrics"} <= set(schema["properties"])
+
+
+ENGINE = """
+metrics = ["peak:engine.engine_z@2:1000:3000", "rms:road.body_z", "torque_roll_axis_angle_deg"]
+
+[study]
+name = "engine"
+mounts = "rubber"
+
+[[variables]]
+path = "body.sprung_mass"
+distribution = "normal"
+mean = "868 kg"
+std = "20 kg"
+
+[sampler]
+kind = "sobol"
+designs = 2
+
+[analyses.road]
+points = 5
+
+[analyses.engine]
+method = "linear"
+points = 6
+rpm_min = 1000
+rpm_max = "3000 rpm"
+spacing = "linear"
+"""
+
+
+def test_run_study_through_a_client_stores_both_sweeps(cluster: Any, tmp_path: Path) -> None:
+    """The Python API on a given client: a road and an engine sweep per design, summaries of each."""
+    from distributed import Client
+
+    from enginemount.studies.runner import run_study
+
+    path = tmp_path / "engine.toml"
+    path.write_text(ENGINE)
+    spec = load_study(path)
+    seen: list[tuple[int, int]] = []
+    with Client(cluster) as client:
+        summary = run_study(
+            spec, tmp_path / "out", client=client, progress=lambda done, total: seen.append((done, total))
+        )
+        assert client.status == "running"  # a client given is left open
+    assert (summary.total, summary.computed, summary.skipped, summary.failed) == (2, 2, 0, 0)
+    assert seen == [(0, 2), (1, 2), (2, 2)]
+    dataset = open_results(tmp_path / "out")
+    assert dataset["engine_amplitude"].dims == ("design", "engine_speed", "order", "engine_quantity")
+    assert dataset["engine_speed"].values == pytest.approx([1000.0, 1400.0, 1800.0, 2200.0, 2600.0, 3000.0], rel=1e-12)
+    assert dataset["road_amplitude"].dims == ("design", "frequency", "road_quantity")
+    assert "axial_force_rear" not in dataset["road_quantity"].values  # rubber mounts have no fluid
+    for design in dataset["design"].values:
+        one = dataset.sel(design=design)
+        engine_z = one["engine_amplitude"].sel(order=2.0, engine_quantity="engine_z")
+        assert float(one["peak:engine.engine_z@2:1000:3000"]) == float(engine_z.max())
+        body_z = one["road_amplitude"].sel(road_quantity="body_z").values
+        assert float(one["rms:road.body_z"]) == pytest.approx(float(np.sqrt(np.mean(body_z**2))), rel=1e-12)
+    masses = dataset["body.sprung_mass"].values
+    assert np.all(np.abs(masses - 868.0) < 3.1 * 20.0) and masses[0] != masses[1]
