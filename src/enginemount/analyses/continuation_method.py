@@ -39,7 +39,7 @@ import numpy as np
 from enginemount.analyses.points import Key, OrbitRow, PointRecord
 from enginemount.errors import SolverFailure
 from enginemount.solvers import continuation as cont
-from enginemount.solvers.periodic import PeriodicResponse
+from enginemount.solvers.periodic import NOT_CONVERGED, PeriodicResponse
 from enginemount.solvers.shooting import ForcedSystem, ShootingProblem, ShootingSettings
 
 
@@ -59,8 +59,9 @@ class ContinuationSource(Protocol):
         """Named start states: rest first, then the mount types' special starts."""
         ...
 
-    def start_run(self, point: Key, state: np.ndarray) -> PeriodicResponse:
-        """Time marching to the steady state of ``point`` from ``state``."""
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        """Time marching towards the steady state of ``point`` from ``state``, at most
+        ``max_periods`` forcing periods."""
         ...
 
     def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
@@ -81,6 +82,10 @@ class ContinuationSweepSettings:
         default_factory=lambda: cont.ContinuationSettings(tolerance=1e-6, initial_step=0.01, max_step=0.1)
     )
     special_starts: bool = True
+    #: Largest residual (scaled) of an interpolated row taken without a Newton correction.
+    row_tolerance: float = 1e-5
+    #: Forcing periods time-marched from a start state before Newton takes over.
+    start_periods: int = 40
 
 
 @dataclass(frozen=True)
@@ -171,11 +176,9 @@ class ContinuationMethod:
     ) -> np.ndarray | None:  # fmt: skip
         """The orbit time marching reaches from ``state``, polished by Newton; None if none."""
         point = _at(point, value)
-        response = problem.start_run(point, state)
-        if response.status != 0 or not response.converged or response.period_multiple != 1:
-            why = response.message if response.status != 0 else (
-                "no steady state" if not response.converged else f"period {response.period_multiple} response"
-            )  # fmt: skip
+        response = problem.start_run(point, state, self.settings.start_periods)
+        if response.status not in (0, NOT_CONVERGED) or (response.converged and response.period_multiple != 1):
+            why = response.message if response.status != 0 else f"period {response.period_multiple} response"
             notes.append(f"no start orbit from {label}: {why}")
             return None
         x = response.final_state / shooting.system.scale
@@ -199,35 +202,72 @@ class ContinuationMethod:
     def rows(
         self, problem: ContinuationSource, shooting: ShootingProblem, pieces: Sequence[Piece], points: Sequence[Key]
     ) -> dict[float, list[_Row]]:
-        """The orbit of every piece at every requested value it spans, by value."""
+        """The orbit of every piece at every requested value it spans, by value.
+
+        The start of a row is the piece's orbits interpolated at the value (a cubic through
+        the nearest continuation points, along the parameter: a piece is monotone in it); the
+        orbit is sampled from there, and that integration's own residual decides: within
+        ``row_tolerance`` the row is taken, otherwise it is corrected by Newton at the value
+        and sampled again."""
         by_value = {problem.sweep_value(p): p for p in points}
         s = replace(self.settings.continuation, stability=False)
         out: dict[float, list[_Row]] = {}
         for piece in pieces:
-            for row in cont.resample(piece.branch, list(by_value), s, shooting):
-                if not row.converged:
+            lam = piece.branch.parameters
+            states = piece.branch.states
+            low, high = float(np.min(lam)), float(np.max(lam))
+            for value, point in by_value.items():
+                if not low <= value <= high:
                     continue
-                point = by_value[row.parameter]
+                x = _interpolate(lam, states, value)
                 try:
-                    response = shooting.orbit(row.x, row.parameter)
+                    response, residual = shooting.sampled(x, value)
+                    if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
+                        result = cont.correct(shooting, x, value, s)
+                        if not result.converged:
+                            continue
+                        x = result.x
+                        response, residual = shooting.sampled(x, value)
                 except SolverFailure:
                     continue
                 record = problem.record(point, response)
                 if not record.ok:
                     continue
-                orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, row.parameter))
-                out.setdefault(row.parameter, []).append(_Row(piece.number, piece.stable, record, orbit))
+                orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, value))
+                out.setdefault(value, []).append(
+                    _Row(piece.number, piece.stable, record, orbit, x * shooting.system.scale)
+                )
         for rows in out.values():
             rows.sort(key=lambda r: r.branch)
         return out
 
 
+def _interpolate(parameters: np.ndarray, states: np.ndarray, value: float) -> np.ndarray:
+    """The states at ``value``: a cubic through the (up to) four continuation points nearest
+    it (Lagrange, in the parameter); a piece of a branch is monotone in the parameter."""
+    order = np.argsort(np.abs(parameters - value))[: min(4, parameters.size)]
+    lam = parameters[order]
+    if np.unique(lam).size < lam.size:
+        return states[order[0]].copy()
+    guess = np.zeros(states.shape[1])
+    for i, li in enumerate(lam):
+        weight = 1.0
+        for j, lj in enumerate(lam):
+            if j != i:
+                weight *= (value - lj) / (li - lj)
+        guess += weight * states[order[i]]
+    return guess
+
+
 @dataclass(frozen=True)
 class _Row:
+    """An orbit at a requested value: its branch, stability, record, and state at t = 0."""
+
     branch: int
     stable: bool | None
     record: PointRecord
     orbit: OrbitRow
+    state: np.ndarray
 
 
 def _at(point: Key, value: float) -> Key:

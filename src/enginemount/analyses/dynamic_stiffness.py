@@ -200,6 +200,7 @@ def dynamic_stiffness(
     progress: Callable[[int, int], None] | None = None,
     mount_name: str = "mount",
     executor: sweeps.Executor | None = None,
+    method: str = "time",
 ) -> xr.Dataset:
     """Dynamic stiffness |K*| and loss angle of a hydraulic mount on a displacement rig.
 
@@ -227,6 +228,12 @@ def dynamic_stiffness(
     executor
         Runs the points, and each sweep as one task (anything with ``submit``:
         :mod:`enginemount.analyses.sweeps`); it is left running.
+    method
+        ``time`` (time marching, as above) or ``continuation``: every periodic branch over
+        the frequencies by shooting and continuation from rest and both stops, one task per
+        amplitude (:mod:`enginemount.analyses.rig_orbits`); ``branches`` is then implied, a
+        branch is a piece of a continued curve between folds or bifurcations, and the
+        variable ``stable`` gives its Floquet stability.
 
     Returns
     -------
@@ -241,6 +248,10 @@ def dynamic_stiffness(
     """
     a, f = _check_inputs(amplitudes, frequencies)
     settings = settings or SteadyStateSettings()
+    if method == "continuation":
+        return _continued(mount, mount_name, a, f, settings, workers, progress, executor)
+    if method != "time":
+        raise InputError(f"method {method!r}: the rig's methods are time and continuation")
     problem = RigProblem.of([mount], settings)
     independent = ("rest", "upper_stop", "lower_stop") if branches else ("rest",)
     starts = [*independent, "sweep_up", "sweep_down"] if branches else list(independent)
@@ -282,7 +293,14 @@ def _assemble(
     records: dict[Key, PointRecord],
     branches: bool,
     settings: SteadyStateSettings,
+    k: np.ndarray | None = None,
 ) -> xr.Dataset:
+    """The rig's dataset from time-marching records, or (``k`` given: amplitude x frequency
+    x branch) from stiffnesses found otherwise."""
+    if k is not None:
+        zeros = np.zeros(k.shape, dtype=np.int64)
+        found = np.full(k.shape, "", dtype=object)
+        return _dataset(mount, mount_name, a, f, k, zeros, zeros, np.isfinite(k), found, [], branches, settings)
     by_point = {
         (amplitude, frequency): [(start, records[(0, start, amplitude, frequency)]) for start in starts]
         for amplitude in a.tolist()
@@ -310,6 +328,15 @@ def _assemble(
                 multiple[i, j, b] = record.period_multiple
                 converged[i, j, b] = record.ok
                 found[i, j, b] = "+".join(s for s in STARTS if s in found_from)
+    return _dataset(mount, mount_name, a, f, k, periods, multiple, converged, found, failures, branches, settings)
+
+
+def _dataset(
+    mount: HydraulicMountParameters, mount_name: str, a: np.ndarray, f: np.ndarray, k: np.ndarray,
+    periods: np.ndarray, multiple: np.ndarray, converged: np.ndarray, found: np.ndarray, failures: list[str],
+    branches: bool, settings: SteadyStateSettings,
+) -> xr.Dataset:  # fmt: skip
+    n_branch = k.shape[2]
     rubber = rubber_mount.dynamic_stiffness(mount.rubber_stiffness, mount.rubber_damping, f)
     coords = {
         "amplitude": ("amplitude", a, {"units": "m", "long_name": "displacement amplitude"}),
@@ -351,10 +378,51 @@ def _assemble(
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def _continued(
+    mount: HydraulicMountParameters, mount_name: str, a: np.ndarray, f: np.ndarray, settings: SteadyStateSettings,
+    workers: int | None, progress: Callable[[int, int], None] | None, executor: sweeps.Executor | None,
+) -> xr.Dataset:  # fmt: skip
+    """The rig by the continuation method: one branch of points per amplitude."""
+    from enginemount.analyses.continuation_method import CONTINUATION
+    from enginemount.analyses.rig_orbits import START, RigSource
+
+    source = RigSource.of(mount, settings)
+    runs = [[(0, START, amplitude, fr) for fr in np.sort(f).tolist()] for amplitude in a.tolist()]
+    records = sweeps.run(CONTINUATION, source, runs, executor=executor, workers=workers, progress=progress)
+    found = [o.branch for r in records.values() for o in r.orbits]
+    n_branch = max(found) + 1 if found else 1
+    shape = (a.size, f.size, n_branch)
+    k = np.full(shape, complex(np.nan, np.nan))
+    stable = np.full(shape, -1, dtype=np.int8)
+    failures = []
+    for i, amplitude in enumerate(a.tolist()):
+        for j, frequency in enumerate(f.tolist()):
+            record = records[(0, START, amplitude, frequency)]
+            if not record.ok:
+                failures.append(f"amplitude {amplitude:g} m, frequency {frequency:g} Hz: {record.message}")
+            for orbit in record.orbits:
+                if orbit.harmonics is not None:
+                    k[i, j, orbit.branch] = complex(orbit.harmonics[1, 0] / orbit.harmonics[0, 0])
+                    stable[i, j, orbit.branch] = -1 if orbit.stable is None else int(orbit.stable)
+    result = _assemble(mount, mount_name, a, f, ["rest"], {}, False, settings, k=k)
+    result["stable"] = (("amplitude", "frequency", "branch"), stable,
+                        {"long_name": "Floquet stability of the orbit", "flag_values": "1 0 -1",
+                         "flag_meanings": "stable unstable unknown"})  # fmt: skip
+    result["branch"].attrs["long_name"] = "piece of a continued branch between folds or bifurcations"
+    result.attrs.update({
+        "method": "continuation", "branches": 1, "starts": "rest, upper_stop, lower_stop (continued in frequency)",
+        "failures": "\n".join(failures), "n_failures": len(failures),
+    })  # fmt: skip
+    result["found_from"].values[np.isfinite(k)] = "continuation"
+    return result
+
+
 def to_rows(result: xr.Dataset) -> list[dict[str, float | int]]:
-    """CSV rows: one per amplitude and frequency (and per distinct branch with branches)."""
+    """CSV rows: one per amplitude and frequency (and per distinct branch with branches; with
+    the continuation method also its stability, 1 stable, 0 unstable)."""
     rows: list[dict[str, float | int]] = []
     with_branches = bool(result.attrs.get("branches", 0))
+    with_stability = "stable" in result
     for i, amplitude in enumerate(result["amplitude"].values):
         for j, frequency in enumerate(result["frequency"].values):
             for b in range(result.sizes["branch"]):
@@ -369,6 +437,10 @@ def to_rows(result: xr.Dataset) -> list[dict[str, float | int]]:
                 }
                 if with_branches:
                     row["branch"] = b
+                if with_stability:
+                    if not np.isfinite(stiffness):
+                        continue
+                    row["stable"] = {1: "true", 0: "false"}.get(int(result["stable"].values[i, j, b]), "")  # type: ignore[assignment]
                 rows.append(row)
     return rows
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
@@ -162,9 +162,12 @@ class VehicleSweep:
                 starts.append((f"{kind.name}: {name}", state))
         return starts
 
-    def start_run(self, point: Key, state: np.ndarray) -> PeriodicResponse:
-        """Time marching to the steady state of ``point`` from ``state``."""
-        return self.steady_state_run(point).run(state)
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        """Time marching towards the steady state of ``point`` from ``state``, at most
+        ``max_periods`` forcing periods (the continuation method's start)."""
+        run = self.steady_state_run(point)
+        limited = replace(run.settings, max_periods=max(max_periods, run.settings.min_periods))
+        return replace(run, settings=limited).run(state)
 
 
 @dataclass(frozen=True)

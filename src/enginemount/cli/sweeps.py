@@ -203,11 +203,21 @@ def sweep_engine_command(
     ),
 )
 @click.option(
+    "--method",
+    type=click.Choice(["time", "continuation"]),
+    default="time",
+    show_default=True,
+    help=(
+        "time: each point to its steady state; continuation: every periodic branch by shooting and "
+        "continuation in frequency, with Floquet stability (implies --branches; adds 'branch,stable')."
+    ),
+)
+@click.option(
     "--csv",
     "csv_path",
     default=None,
     metavar="FILE",
-    help="Write amplitude_m,frequency_hz,stiffness_n_per_m,loss_angle_deg[,branch].",
+    help="Write amplitude_m,frequency_hz,stiffness_n_per_m,loss_angle_deg[,branch][,stable].",
 )
 @click.option(
     "--plot",
@@ -225,7 +235,7 @@ def sweep_engine_command(
 @guard
 def mount_stiffness_command(
     vehicle: str | None, mount: str | None, mount_file: str | None, amplitudes: tuple[str, ...], freq_min: str,
-    freq_max: str, points: int, spacing: str, branches: bool, csv_path: str | None, plot_path: str | None,
+    freq_max: str, points: int, spacing: str, branches: bool, method: str, csv_path: str | None, plot_path: str | None,
     netcdf_path: str | None, tolerance: float, rtol: float, max_periods: int, workers: int | None, quiet: bool,
 ) -> None:  # fmt: skip
     """Dynamic stiffness and loss angle of one mount on a displacement rig.
@@ -254,16 +264,17 @@ def mount_stiffness_command(
 
     parameters = loading.load_mount(mount_file) if mount_file is not None else loading.load_vehicle(vehicle)
     name, hydraulic = loading.mount_of(parameters, mount)
-    n_runs = len(values) * points * (5 if branches else 1)
+    n_runs = len(values) * points * (5 if branches and method == "time" else 1)
     with progress_runner(f"rig: {name}", quiet, total=n_runs) as progress:
         result = dynamic_stiffness(
             hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name,
-            **({} if progress is None else {"progress": progress}),
+            method=method, **({} if progress is None else {"progress": progress}),
         )  # fmt: skip
     result.attrs["parameters_origin"] = parameters.origin
 
     rows = to_rows(result)
-    columns = ["amplitude_m", "frequency_hz", "stiffness_n_per_m", "loss_angle_deg"] + (["branch"] if branches else [])
+    columns = ["amplitude_m", "frequency_hz", "stiffness_n_per_m", "loss_angle_deg"]
+    columns += ["branch", "stable"] if method == "continuation" else (["branch"] if branches else [])
     if csv_path is not None:
         write_csv(csv_path, columns, rows)
     if netcdf_path is not None:

@@ -12,9 +12,12 @@ from enginemount.analyses.dynamic_stiffness import coexistence_bands
 def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) -> Any:
     """Plot |K*| and loss angle against frequency, one curve per amplitude and branch.
 
-    The rubber mount is drawn dashed for comparison; where several periodic responses
+    The rubber mount is drawn dashed (black) for comparison; where several periodic responses
     coexist (``branches`` runs) the band is shaded, and responses that repeat only every
-    several forcing periods (subharmonic) are crossed. Returns the matplotlib Figure.
+    several forcing periods (subharmonic) are crossed. With Floquet stability (the
+    continuation method's ``stable``), unstable orbits are drawn dashed and the ends of each
+    branch at a fold (where two branches meet) are marked with a diamond. Returns the
+    matplotlib Figure.
     """
     import matplotlib
     from matplotlib.figure import Figure
@@ -35,6 +38,12 @@ def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) ->
                 continue
             label = f"hydraulic, {amplitude * 1e3:g} mm" + (f" (branch {b})" if result.sizes["branch"] > 1 else "")
             style = "-o" if b == 0 else ":s"
+            if "stable" in result:
+                flags = result["stable"].values[i, :, b][order]
+                unstable = bool(np.any(flags[np.isfinite(k)] == 0))
+                style = "--^" if unstable else "-o"
+                label += " unstable" if unstable else ""
+                _mark_folds(ax_k, ax_a, f[order], k, phi, result, i, b, order, color)
             ax_k.plot(f[order], k, style, color=color, ms=3, label=label)
             ax_a.plot(f[order], phi, style, color=color, ms=3)
         grid = f[order]
@@ -67,3 +76,20 @@ def plot_dynamic_stiffness(result: Any, *, log_frequency: bool | None = None) ->
     ax_k.set_title(f"{result.attrs.get('title', 'dynamic stiffness')}")
     fig.tight_layout()
     return fig
+
+
+def _mark_folds(ax_k: Any, ax_a: Any, f: np.ndarray, k: np.ndarray, phi: np.ndarray, result: Any, i: int, b: int,
+                order: np.ndarray, color: str) -> None:  # fmt: skip
+    """A diamond at each end of branch ``b`` that meets another branch at the next frequency
+    out (a fold between the two grid points: the response jumps there in a sweep)."""
+    valid = np.flatnonzero(np.isfinite(k))
+    if valid.size == 0:
+        return
+    others = [c for c in range(result.sizes["branch"]) if c != b]
+    for end, step in ((valid[0], -1), (valid[-1], 1)):
+        neighbour = end + step
+        if not 0 <= neighbour < f.size:
+            continue
+        if any(np.isfinite(result["stiffness"].values[i, :, c][order][end]) for c in others):
+            ax_k.plot([f[end]], [k[end]], "D", color=color, ms=6, mfc="none")
+            ax_a.plot([f[end]], [phi[end]], "D", color=color, ms=6, mfc="none")

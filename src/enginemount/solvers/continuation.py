@@ -37,8 +37,9 @@ Step control
     After a converged step with k iterations the next step is h * clip(k_target / k, 1/2, 2);
     the step is also capped so that the predicted change of the parameter is at most
     ``max_parameter_step`` and of x at most ``max_state_step`` (max norm). A corrector that
-    fails (no convergence in ``max_iterations``, divergence, or a :class:`SolverFailure` from
-    the problem) halves the step and retries down to ``min_step``; below it the branch ends
+    fails (no convergence in ``max_iterations``, divergence, a :class:`SolverFailure` from
+    the problem, or a corrected point farther than ``max_corrector_distance`` steps from its
+    predictor: a jump across a sharp turn of the curve) halves the step and retries down to ``min_step``; below it the branch ends
     with a ``failure`` event at the last parameter reached (the branch ends cleanly: nothing
     is raised, and no jump over the failed stretch is attempted, since an orbit found beyond
     it could lie on another branch). The branch also ends at the interval's ends: when a
@@ -133,6 +134,7 @@ class ContinuationSettings:
     target_iterations: int = 4  # the step grows when fewer iterations were needed
     max_parameter_step: float = math.inf  # cap on the predicted change of lambda per step
     max_state_step: float = math.inf  # cap on the predicted change of x (max norm) per step
+    max_corrector_distance: float = 1.0  # refuse a corrected point farther than this many steps from its predictor
     max_points: int = 2000
     parameter_scale: float | None = None  # None: |stop - start|
     stability: bool = True  # linearise at each converged point (multipliers, exact tangent)
@@ -477,6 +479,14 @@ class _Continuation:
             (state.tangent, up, self.scale),
         )  # fmt: skip
 
+    def near(self, state: _State, trial: CorrectorResult, h: float) -> bool:
+        """Whether the corrected point lies within ``max_corrector_distance`` steps of its
+        predictor: a corrector that converged farther away may have jumped to another part
+        of the curve (across a sharp turn), so the step is refused and halved."""
+        predictor = state.u + h * state.tangent
+        distance = float(np.linalg.norm(self.u_of(trial.x, trial.parameter) - predictor))
+        return distance <= self.settings.max_corrector_distance * h
+
     def capped(self, state: _State, h: float) -> float:
         t = state.tangent
         s = self.settings
@@ -525,7 +535,7 @@ class _Continuation:
             while h >= s.min_step:
                 trial = self.step(state, h)
                 spent += trial.linearisations
-                if trial.converged:
+                if trial.converged and self.near(state, trial, h):
                     result = trial
                     break
                 h *= 0.5

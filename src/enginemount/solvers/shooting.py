@@ -210,15 +210,17 @@ class ForcedSystem:
 def conserved_quantities(
     rhs: Callable[..., Any], p: np.ndarray, state_matrix: np.ndarray, scale: np.ndarray, samples: int = 16
 ) -> np.ndarray:
-    """Linear quantities g . y that the flow of ``rhs`` conserves (rows of a k x n array).
+    """Linear quantities g . y whose rate does not depend on the state (rows of a k x n array).
 
     Candidates are the left null vectors of the linearised state matrix A in scaled variables
-    (g^T A = 0, from its singular value decomposition); a candidate is kept if g . f(t, y)
-    also vanishes (relative to the rates' size) at ``samples`` random states and times of the
-    size of ``scale``: the combinations of the candidates that do (the null space of the
-    candidates' rates) are kept, so that the conservation is a property of the equations and
-    not only of the linearisation. A hydraulic mount without leakage conserves C1 P1 + C2 P2 - A_p X_e (eqs
-    (1)-(2), docs/model.md §6.1).
+    (g^T A = 0, from its singular value decomposition); of them, the combinations whose rate
+    g . f(t, y) equals g . f(t, 0) at ``samples`` random states and times of the size of
+    ``scale`` are kept (the null space of the candidates' rate differences), so that the
+    property is one of the equations and not only of the linearisation. Such a quantity
+    changes by the same amount over a forcing period whatever the orbit, zero for a periodic
+    forcing, so it is conserved from period to period: a hydraulic mount without leakage
+    conserves C1 P1 + C2 P2 - A_p X_e (eqs (1)-(2), docs/model.md §6.1), on the vehicle (X_e
+    a state) and on the rig (X_e imposed) alike.
     """
     s = np.asarray(scale, dtype=float)
     a = np.asarray(state_matrix, dtype=float) * s[None, :] / s[:, None]
@@ -227,15 +229,17 @@ def conserved_quantities(
     null = u[:, sigma <= 1e-10 * max(float(sigma[0]), 1e-300)].T  # rows in scaled variables
     if null.shape[0] == 0:
         return np.zeros((0, n))
-    # the combinations c of the candidates with c^T N f(t, y) = 0 at every sample
     rng = np.random.default_rng(0)
     f = np.empty(n)
+    f0 = np.empty(n)
     p = np.ascontiguousarray(p, dtype=np.float64)
     rates = np.empty((n, samples))
     for j in range(samples):
         y = np.ascontiguousarray(rng.normal(size=n) * 0.3 * s)
-        rhs(float(rng.uniform(0.0, 1.0)), y, p, f)
-        rates[:, j] = f / s
+        t = float(rng.uniform(0.0, 1.0))
+        rhs(t, y, p, f)
+        rhs(t, np.zeros(n), p, f0)
+        rates[:, j] = (f - f0) / s
     projected = null @ rates
     size = np.abs(null) @ np.abs(rates)
     u2, sigma2, _ = np.linalg.svd(projected / max(float(np.max(size)), 1e-300), full_matrices=True)
@@ -354,6 +358,13 @@ class ShootingProblem:
     def period_doubled(self) -> ShootingProblem:  # the protocol's ContinuationProblem
         """The same system over twice the period."""
         return ShootingProblem(self.system, 2 * self.multiple, self.settings)
+
+    def sampled(self, x: np.ndarray, parameter: float) -> tuple[PeriodicResponse, np.ndarray]:
+        """:meth:`orbit`, and the residual R(x, lambda) of the same integration (for free)."""
+        response = self.orbit(x, parameter)
+        if response.status != rb.SUCCESS:
+            raise SolverFailure(f"period map at {parameter:.6g}: {response.message}")
+        return response, self._project(response.final_state / self.system.scale - x, x)
 
     def orbit(self, x: np.ndarray, parameter: float) -> PeriodicResponse:
         """The orbit through x sampled over its period, as a time-marching run reports it

@@ -1,0 +1,82 @@
+"""Benchmark: the continuation route against time marching (run by hand, not in the tests).
+
+    python benchmarks/bench_periodic.py [--quick] [--points 200] [--workers 2] [--json FILE]
+
+On the default vehicle (``paper``), a road sweep (5 mm, in phase) 0.5-30 Hz with 200 points
+and both mount types, timed side by side in one run with a warm compile cache:
+
+(a) ``--method time``: each point time-marched from rest to its periodic steady state;
+(b) ``--method continuation``: shooting and pseudo-arclength continuation along each mount
+    type's branch (:mod:`enginemount.analyses.continuation_method`).
+
+It prints each route's time, the ratio, the number of period maps and monodromy matrices the
+continuation spent per mount type, and the largest relative difference of the first-harmonic
+amplitudes (per output, relative to that output's largest amplitude over the sweep) between
+the two, over the points both solved. ``--quick`` runs 8 points over 5-15 Hz; its last line,
+like the full run's, is ``speedup: <ratio> max_diff: <relative difference>``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from enginemount.analyses.frequency_response import road_sweep
+from enginemount.params.loading import load_vehicle
+
+AMPLITUDE = 5e-3
+
+
+def _run(method: str, frequencies: np.ndarray, types: list[str], workers: int) -> tuple[float, object]:
+    vehicle = load_vehicle("paper").model
+    start = time.perf_counter()
+    result = road_sweep(vehicle, frequencies, amplitude=AMPLITUDE, mount_types=types, method=method, workers=workers)
+    return time.perf_counter() - start, result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="8 points over 5-15 Hz")
+    parser.add_argument("--points", type=int, default=200)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    if args.quick:
+        frequencies = np.linspace(5.0, 15.0, 8)
+    else:
+        frequencies = np.linspace(0.5, 30.0, args.points)
+    types = ["hydraulic", "rubber"]
+    # warm the compile cache of both routes (a few points each)
+    _run("time", frequencies[:2], types, args.workers)
+    _run("continuation", frequencies[:2], types, args.workers)
+    t_time, by_time = _run("time", frequencies, types, args.workers)
+    t_cont, by_cont = _run("continuation", frequencies, types, args.workers)
+    worst = 0.0
+    for name in ("engine_z", "engine_rx", "engine_ry", "body_z", "transmitted_force_z"):
+        a = by_time[name].sel(harmonic=1.0).values  # type: ignore[index]
+        b = by_cont[name].sel(harmonic=1.0).values  # type: ignore[index]
+        both = np.isfinite(a) & np.isfinite(b)
+        scale = np.nanmax(a, axis=1, keepdims=True)
+        worst = max(worst, float(np.max(np.abs(a - b)[both] / np.broadcast_to(scale, a.shape)[both])))
+    failed_time = int(by_time.attrs["n_failures"])  # type: ignore[attr-defined]
+    failed_cont = int(by_cont.attrs["n_failures"])  # type: ignore[attr-defined]
+    branches = by_cont["orbit_branch"].size if "orbit_branch" in by_cont.dims else 0  # type: ignore[attr-defined]
+    print(f"points: {frequencies.size} x {len(types)} mount types, {frequencies[0]:g}-{frequencies[-1]:g} Hz")
+    print(f"time marching: {t_time:.2f} s ({failed_time} failed points)")
+    print(f"continuation:  {t_cont:.2f} s ({failed_cont} failed points, {branches} branches)")
+    record = {
+        "points": int(frequencies.size), "workers": args.workers, "time_s": t_time, "continuation_s": t_cont,
+        "speedup": t_time / t_cont, "max_diff": worst, "failed_time": failed_time, "failed_continuation": failed_cont,
+        "branches": int(branches),
+    }  # fmt: skip
+    if args.json is not None:
+        args.json.write_text(json.dumps(record, indent=2) + "\n")
+    print(f"speedup: {t_time / t_cont:.3g} max_diff: {worst:.3g}")
+
+
+if __name__ == "__main__":
+    main()
