@@ -45,10 +45,7 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
-    if args.quick:
-        frequencies = np.linspace(5.0, 15.0, 8)
-    else:
-        frequencies = np.linspace(0.5, 30.0, args.points)
+    frequencies = np.linspace(5.0, 15.0, 8) if args.quick else np.linspace(0.5, 30.0, args.points)
     types = ["hydraulic", "rubber"]
     # warm the compile cache of both routes (a few points each)
     _run("time", frequencies[:2], types, args.workers)

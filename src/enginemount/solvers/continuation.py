@@ -39,7 +39,8 @@ Step control
     ``max_parameter_step`` and of x at most ``max_state_step`` (max norm). A corrector that
     fails (no convergence in ``max_iterations``, divergence, a :class:`SolverFailure` from
     the problem, or a corrected point farther than ``max_corrector_distance`` steps from its
-    predictor: a jump across a sharp turn of the curve) halves the step and retries down to ``min_step``; below it the branch ends
+    predictor: a jump across a sharp turn of the curve) halves the step and retries down to
+    ``min_step``; below it the branch ends
     with a ``failure`` event at the last parameter reached (the branch ends cleanly: nothing
     is raised, and no jump over the failed stretch is attempted, since an orbit found beyond
     it could lie on another branch). The branch also ends at the interval's ends: when a
