@@ -201,3 +201,20 @@ def test_corrector_at_fixed_parameter() -> None:
     result = ct.correct(logistic(), np.array([0.5]), 2.8, SETTINGS)
     assert result.converged and result.x[0] == pytest.approx(1 - 1 / 2.8, abs=1e-12)
     assert result.linearisations <= 2
+
+
+class NanLinearisation(MapProblem):
+    """A problem whose linearisation turns non-finite beyond a parameter value."""
+
+    def linearise(self, x: np.ndarray, parameter: float) -> ct.Linearisation:
+        lin = super().linearise(x, parameter)
+        if parameter > 0.3:
+            return ct.Linearisation(lin.jacobian * np.nan, lin.parameter_derivative, lin.multipliers, lin.vectors)
+        return lin
+
+
+def test_a_non_finite_linearisation_ends_the_branch_cleanly() -> None:
+    problem = NanLinearisation(lambda x, l: x + l - x**2, lambda x, l: np.array([[1.0 - 2.0 * x[0]]]), 1)
+    branch = ct.continue_branch(problem, np.array([0.3]), 0.1, 0.9, SETTINGS)
+    assert branch.events[-1].kind == "failure"
+    assert branch.points and all(p.parameter <= 0.3 + 0.1 for p in branch.points)

@@ -390,12 +390,14 @@ def _tangent(lin: Linearisation, scale: float, previous: np.ndarray) -> np.ndarr
     matrix[:n, :n] = lin.jacobian
     matrix[:n, n] = np.asarray(lin.parameter_derivative) * scale
     matrix[n] = previous
+    if not np.all(np.isfinite(matrix)):
+        raise SolverFailure("the linearisation is not finite")
     rhs = np.zeros(n + 1)
     rhs[n] = 1.0
     try:
         t = np.linalg.solve(matrix, rhs)
     except np.linalg.LinAlgError:
-        t = np.linalg.svd(matrix[:n])[2][-1]
+        t = np.full(n + 1, np.nan)
     if not np.all(np.isfinite(t)):
         t = np.linalg.svd(matrix[:n])[2][-1]
     t = t / np.linalg.norm(t)
