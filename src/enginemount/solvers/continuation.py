@@ -251,7 +251,9 @@ class _Solver:
         if self.svd is not None:
             u, inverse, vt = self.svd
             return np.asarray(u @ (inverse * (vt @ z)) if transposed else vt.T @ (inverse * (u.T @ z)))
-        return np.asarray(scipy.linalg.lu_solve(self.lu, z, trans=int(transposed), check_finite=False))
+        if transposed:
+            return np.asarray(scipy.linalg.lu_solve(self.lu, z, trans=1, check_finite=False))
+        return np.asarray(scipy.linalg.lu_solve(self.lu, z, check_finite=False))
 
     def solve(self, z: np.ndarray) -> np.ndarray:
         out = self._base(z, False)
