@@ -37,7 +37,7 @@ class SolverError(EngineMountError, RuntimeError):
     """The time integrator or the steady-state search failed at a point."""
 
 
-class SolverFailure(SolverError):
+class SolverFailure(SolverError):  # noqa: N818  (the continuation protocol names it so)
     """A periodic orbit's equations could not be evaluated or solved at a point (a period map
     that failed to integrate, a corrector that did not converge); a continuation records it
     at that point and goes on or ends the branch."""
