@@ -20,7 +20,9 @@ from enginemount.params import loading, paths
 @pytest.fixture(scope="module")
 def paper_table() -> dict[str, Any]:
     path = resources.files("enginemount.params") / "data" / "vehicles" / "paper.toml"
-    return tomllib.loads(path.read_text())
+    table = tomllib.loads(path.read_text())
+    assert paths.file_table("paper") == (table, "built-in paper")
+    return table
 
 
 @pytest.fixture(scope="module")

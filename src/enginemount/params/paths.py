@@ -16,7 +16,7 @@ every index.
   exactly as a person editing the file would;
 - :func:`replace` sets values in a table and validates the result through the loader, so that
   derived values (a mount ``size_to_rate``, the rubber part along w) follow as they would for
-  a file.
+  a file; :func:`file_table` reads the table of a built-in set or a file to start from.
 """
 
 from __future__ import annotations
@@ -215,6 +215,21 @@ def _set(node: Any, parts: tuple[Part, ...], value: Any, path: str, source: str 
 
 def _is_sourced(value: Any) -> bool:
     return isinstance(value, dict) and "value" in value and set(value) <= {"value", "source"}
+
+
+def file_table(name_or_path: str | Any, kind: str = "vehicle") -> tuple[dict[str, Any], str]:
+    """The table of a built-in set (by name) or a parameter file, as parsed from its TOML, and its
+    origin (``"built-in NAME"`` or the path): what :func:`replace` sets values in."""
+    import tomllib
+
+    from enginemount.params.loading import locate
+
+    location, origin = locate(name_or_path, kind)  # type: ignore[arg-type]
+    try:
+        with location.open("rb") as handle:
+            return tomllib.load(handle), origin
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
 
 
 def replace(

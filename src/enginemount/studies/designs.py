@@ -17,7 +17,6 @@ import functools
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -51,14 +50,9 @@ def _vehicle(file: StudyFile, path: Path | None) -> tuple[str, dict[str, Any]]:
             candidate = path.parent / candidate
         where = candidate.resolve() if candidate.is_file() else candidate
     try:
-        location, origin = loading.locate(where, "vehicle")
+        table, origin = paths.file_table(where, "vehicle")
     except ParameterError as exc:
         raise ParameterError(f"study.vehicle = {name!r}: {exc.problems[0]}", source=str(path)) from None
-    with location.open("rb") as handle:
-        try:
-            table = tomllib.load(handle)
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterError(f"study.vehicle = {name!r}: not valid TOML: {exc}", source=str(path)) from None
     return origin, _absolute_bases(table)
 
 

@@ -3,7 +3,9 @@
 :func:`run_study` samples the designs, checks or creates the output folder
 (:class:`~enginemount.studies.store.StudyStore`), sends every design not yet done as one task
 (:func:`~enginemount.studies.evaluate.evaluate_design`, ``client.submit``) and stores each
-result as it comes back (``as_completed``), in the order they finish. The cluster is, by
+result as it comes back (``as_completed``), in the order they finish: all results that have
+come in since the last write are written together, so a client slower than its workers
+catches up. The cluster is, by
 default, a ``LocalCluster`` of worker processes with one thread each (the compiled code is
 loaded from its on-disk cache by each worker), or an existing cluster given by its scheduler's
 address or a ``distributed.Client``.
@@ -165,18 +167,21 @@ def run_study(
                     evaluate_design, spec_future, design, designs.row(k, spec), key=f"design-{design}-{run}", pure=False
                 )
                 futures[future] = k
-            for future in as_completed(list(futures)):
-                k = futures.pop(future)
-                try:
-                    result = future.result()
-                except Exception as exc:  # the task itself died (a worker lost): recorded as failed
-                    result = DesignResult(
-                        designs.ids[k], designs.row(k, spec), FAILED, f"the task failed: {type(exc).__name__}: {exc}",
-                        dict.fromkeys(spec.metrics, math.nan),
-                    )  # fmt: skip
-                store.write(result, result.vehicle_file or None)
-                future.release()
-                computed += 1
+            for batch in as_completed(list(futures)).batches():
+                finished = []
+                for future in batch:
+                    k = futures.pop(future)
+                    try:
+                        result = future.result()
+                    except Exception as exc:  # the task itself died (a worker lost): recorded as failed
+                        result = DesignResult(
+                            designs.ids[k], designs.row(k, spec), FAILED,
+                            f"the task failed: {type(exc).__name__}: {exc}", dict.fromkeys(spec.metrics, math.nan),
+                        )  # fmt: skip
+                    finished.append((result, result.vehicle_file or None))
+                    future.release()
+                store.write_many(finished)
+                computed += len(finished)
                 if progress is not None:
                     progress(computed, len(pending))
     failures = store.failures()

@@ -136,6 +136,7 @@ class StudyStore:
         self.status = status
         self.index = {design: k for k, design in enumerate(designs.ids)}
         self.group: Any = zarr.open_group(str(folder / ZARR_STORE), mode="r+", zarr_format=3)
+        self.arrays: dict[str, Any] = {name: self.group[name] for name in self.group.array_keys()}
         self.columns = csv_columns(spec)
 
     # ------------------------------------------------------------------ creating and reopening
@@ -204,40 +205,57 @@ class StudyStore:
         return [k for k, s in enumerate(self.status) if s == PENDING]
 
     def write(self, result: DesignResult, vehicle_file: str | None = None) -> None:
-        """Store one finished design: its vehicle file, its data, its failure, its status, its CSV row."""
-        k = self.index[result.design]
-        if vehicle_file is not None:
-            with atomic_path(self.folder / DESIGNS_FOLDER / f"{result.design}.toml") as temporary:
-                temporary.write_text(vehicle_file)
-        g = self.group
-        for name in self.spec.metrics:
-            g[name][k] = result.metrics.get(name, math.nan)
-        g["seconds"][k] = result.seconds
+        """Store one finished design (:meth:`write_many` of one)."""
+        self.write_many([(result, vehicle_file)])
+
+    def write_many(self, finished: list[tuple[DesignResult, str | None]]) -> None:
+        """Store finished designs: their vehicle files, their data, their failures, then their
+        status (the commit), then their CSV rows. One call per array for all of them, so a
+        client that falls behind its workers catches up by writing bigger batches."""
+        if not finished:
+            return
+        columns: dict[str, list[tuple[int, Any]]] = {}
+
+        def put(name: str, k: int, value: Any) -> None:
+            columns.setdefault(name, []).append((k, value))
+
         analyses = self.spec.file.analyses
-        if analyses.modes and result.mode_frequency_hz is not None:
-            modes = np.full(g["mode_frequency_hz"].shape[1], np.nan)
-            modes[: len(result.mode_frequency_hz)] = result.mode_frequency_hz
-            g["mode_frequency_hz"][k] = modes
-        if analyses.static and result.static_deflection_m is not None:
-            mounts = [str(m) for m in self._mounts()]
-            g["static_deflection_m"][k] = np.array([result.static_deflection_m.get(m, [np.nan] * 3) for m in mounts])
-        for name, data in result.sweeps.items():
-            if name == "road":
-                h = int(np.flatnonzero(np.isclose(data.harmonics, 1.0))[0])
-                g["road_amplitude"][k] = self._by_quantity(data, data.amplitude[:, h, :], "road")
-                g["road_phase_deg"][k] = self._by_quantity(data, data.phase_deg[:, h, :], "road")
-            else:
-                g["engine_amplitude"][k] = self._by_quantity(data, data.amplitude, "engine")
-                g["engine_phase_deg"][k] = self._by_quantity(data, data.phase_deg, "engine")
-            g[f"{name}_converged"][k] = data.converged.astype(np.int8)
-        failed = result.status == FAILED
+        mounts = self._mounts()
+        for result, vehicle_file in finished:
+            k = self.index[result.design]
+            if vehicle_file is not None:
+                with atomic_path(self.folder / DESIGNS_FOLDER / f"{result.design}.toml") as temporary:
+                    temporary.write_text(vehicle_file)
+            for name in self.spec.metrics:
+                put(name, k, result.metrics.get(name, math.nan))
+            put("seconds", k, result.seconds)
+            if analyses.modes:
+                modes = np.full(self.arrays["mode_frequency_hz"].shape[1], np.nan)
+                if result.mode_frequency_hz is not None:
+                    modes[: len(result.mode_frequency_hz)] = result.mode_frequency_hz
+                put("mode_frequency_hz", k, modes)
+            if analyses.static:
+                deflection = result.static_deflection_m or {}
+                put("static_deflection_m", k, np.array([deflection.get(m, [np.nan] * 3) for m in mounts], dtype=float))
+            for name, data in result.sweeps.items():
+                if name == "road":
+                    h = int(np.flatnonzero(np.isclose(data.harmonics, 1.0))[0])
+                    put("road_amplitude", k, self._by_quantity(data, data.amplitude[:, h, :], "road"))
+                    put("road_phase_deg", k, self._by_quantity(data, data.phase_deg[:, h, :], "road"))
+                else:
+                    put("engine_amplitude", k, self._by_quantity(data, data.amplitude, "engine"))
+                    put("engine_phase_deg", k, self._by_quantity(data, data.phase_deg, "engine"))
+                put(f"{name}_converged", k, data.converged.astype(np.int8))
+        _set_rows(self.arrays, columns)
+        failed = [result for result, _ in finished if result.status == FAILED]
         if failed:
-            _append(self.folder / FAILURES_FILE, ["design", "message"], [result.design, result.message])
-        g["status"][k] = FAILED_STATUS if failed else DONE
-        self.status[k] = FAILED_STATUS if failed else DONE
-        _append(
-            self.folder / CSV_FILE, None, self._row(k, result.metrics, result.status, result.message, result.seconds)
-        )
+            _append(self.folder / FAILURES_FILE, ["design", "message"], [[r.design, r.message] for r in failed])
+        commits = [(self.index[r.design], FAILED_STATUS if r.status == FAILED else DONE) for r, _ in finished]
+        _set_rows(self.arrays, {"status": commits})
+        for k, status in commits:
+            self.status[k] = status
+        rows = [self._row(self.index[r.design], r.metrics, r.status, r.message, r.seconds) for r, _ in finished]
+        _append(self.folder / CSV_FILE, None, rows)
 
     def _mounts(self) -> list[str]:
         return list(self.spec.vehicle_table.get("mounts", {}))
@@ -254,7 +272,7 @@ class StudyStore:
     def _quantities(self, sweep: str) -> list[str]:
         cached = getattr(self, f"_q_{sweep}", None)
         if cached is None:
-            cached = [str(q) for q in self.group[f"{sweep}_quantity"][:]]
+            cached = [str(q) for q in self.arrays[f"{sweep}_quantity"][:]]
             setattr(self, f"_q_{sweep}", cached)
         return cached
 
@@ -371,14 +389,28 @@ def _quantities(spec: StudySpec) -> tuple[list[str], list[str]]:
     return vm.output_names(model), vm.output_units(model)
 
 
-def _append(path: Path, header: list[str] | None, row: list[Any]) -> None:
-    """Append one CSV row and flush it to disk (writing ``header`` first into a new file)."""
+def _set_rows(arrays: dict[str, Any], columns: dict[str, list[tuple[int, Any]]]) -> None:
+    """Set row k of each named array to its value, one call per array for all its rows."""
+    for name, items in columns.items():
+        array = arrays[name]
+        rows = dict(items)
+        ks = sorted(rows)
+        values = np.stack([np.asarray(rows[k], dtype=array.dtype) for k in ks])
+        if len(ks) == 1:
+            array[ks[0]] = values[0]
+        else:
+            array.set_orthogonal_selection((np.array(ks), *([slice(None)] * (array.ndim - 1))), values)
+
+
+def _append(path: Path, header: list[str] | None, rows: list[list[Any]]) -> None:
+    """Append CSV rows and flush them to disk (writing ``header`` first into a new file)."""
     new = not path.exists()
     with path.open("a", newline="") as handle:
         writer = csv.writer(handle)
         if new and header is not None:
             writer.writerow(header)
-        writer.writerow([_format(v) for v in row])
+        for row in rows:
+            writer.writerow([_format(v) for v in row])
         handle.flush()
         os.fsync(handle.fileno())
 
