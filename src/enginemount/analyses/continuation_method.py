@@ -73,13 +73,16 @@ class ContinuationSource(Protocol):
 class ContinuationSweepSettings:
     """Numerical settings of the continuation method (documented defaults, not physics).
 
-    ``shooting``: the period map's settings; ``continuation``: the continuation's, with
-    ``tolerance`` on the scaled residual and Newton step (docs/periodic-orbits.md).
+    ``shooting``: the period map's settings, by default the integrator tolerances of the time
+    method's sweeps (rtol 3e-5, atol 3e-7), so that both routes solve the same equations to
+    the same accuracy; ``continuation``: the continuation's, with ``tolerance`` 1e-5 on the
+    scaled residual and Newton step, above the period map's own noise at that rtol (Newton
+    stalled at 5e-7 to 1e-6 on the vehicle); docs/periodic-orbits.md.
     """
 
-    shooting: ShootingSettings = field(default_factory=lambda: ShootingSettings(rtol=1e-6, atol=1e-8))
+    shooting: ShootingSettings = field(default_factory=lambda: ShootingSettings(rtol=3e-5, atol=3e-7))
     continuation: cont.ContinuationSettings = field(
-        default_factory=lambda: cont.ContinuationSettings(tolerance=1e-6, initial_step=0.01, max_step=0.1)
+        default_factory=lambda: cont.ContinuationSettings(tolerance=1e-5, initial_step=0.05, max_step=0.3)
     )
     special_starts: bool = True
     #: Largest residual (scaled) of an interpolated row taken without a Newton correction.
