@@ -7,7 +7,9 @@
   linear`` on the vehicle file the study wrote for it;
 - a design whose two variables are each valid but together make an invalid mount (a decoupler
   larger than the pumping area) fails alone: exit status 3, its message recorded, the other
-  designs written; on the default local cluster (``--workers 2``);
+  designs written; on the default local cluster (``--workers 2``); and a design whose lightly
+  damped suspension keeps the nonlinear sweep from settling within its period limit fails
+  alone too;
 - user errors (unknown path, wildcard matching nothing, a value out of a field's range, a bad
   sampler, an unknown metric, another study in the folder, a resume of another study) exit with
   status 2, name the field, and write nothing.
@@ -399,3 +401,51 @@ def test_run_study_through_a_client_stores_both_sweeps(cluster: Any, tmp_path: P
         assert float(one["rms:road.body_z"]) == pytest.approx(float(np.sqrt(np.mean(body_z**2))), rel=1e-12)
     masses = dataset["body.sprung_mass"].values
     assert np.all(np.abs(masses - 868.0) < 3.1 * 20.0) and masses[0] != masses[1]
+
+
+# lightly damped suspensions take more periods to settle: at 5 % of the base damping the nonlinear
+# (time-marching) sweep finds no steady state within 20 periods at 1.2 Hz; at 52.5 % and 100 % it does
+UNSETTLED = """
+metrics = ["peak:body_z", "engine_mode_1_hz"]
+
+[study]
+name = "unsettled"
+mounts = "rubber"
+
+[[variables]]
+path = "corners.*.suspension_damping"
+scale = [0.05, 1.0]
+
+[sampler]
+kind = "full-factorial"
+levels = 3
+
+[analyses.road]
+method = "time"
+freq_min = 1.2
+freq_max = 1.2
+points = 1
+max_periods = 20
+"""
+
+
+def test_a_sweep_that_does_not_settle_fails_its_design_alone(cluster: Any, tmp_path: Path) -> None:
+    from distributed import Client
+
+    from enginemount.studies.runner import run_study
+
+    path = tmp_path / "unsettled.toml"
+    path.write_text(UNSETTLED)
+    with Client(cluster) as client:
+        summary = run_study(load_study(path), tmp_path / "out", client=client)
+    assert (summary.computed, summary.failed) == (3, 1)
+    ((design, message),) = summary.failures
+    assert design == "d0000" and "no periodic steady state after 20 periods" in message
+    rows = {row["design"]: row for row in _rows(tmp_path / "out" / "study.csv")}
+    assert rows["d0000"]["status"] == "failed" and rows["d0000"]["peak:body_z"] == "nan"
+    assert float(rows["d0000"]["engine_mode_1_hz"]) > 0  # what did not depend on the sweep is kept
+    assert all(rows[d]["status"] == "ok" and float(rows[d]["peak:body_z"]) > 0 for d in ("d0001", "d0002"))
+    dataset = open_results(tmp_path / "out")
+    assert dataset["road_converged"].values.ravel().tolist() == [0, 1, 1]
+    assert (tmp_path / "out" / "designs" / "d0000.toml").exists()  # a valid vehicle: its file is written
+    assert dataset["corners.*.suspension_damping"].values.tolist() == [0.05, 0.525, 1.0]  # the factor
