@@ -19,6 +19,9 @@ The hydraulic mounts conserve C1 P1 + C2 P2 - A_p X_e (one per mount; zero from 
 makes the HB Jacobian singular; the invariants are found from the reference orbit
 (:func:`enginemount.solvers.harmonic_balance.conserved_quantities`) and pinned at zero.
 
+With ``--shooting`` a row ``sh`` gives the same measures for shooting (ShootingProblem at its
+default settings, Newton from the reference's y(0); "lin" is a monodromy).
+
 Printed per (f, H): the largest relative error of the first-harmonic amplitude over the outputs
 that matter (13 DOF motions, the transmitted force, the mount forces; relative to each output's
 first-harmonic amplitude, outputs below 1e-3 of the largest of their kind skipped), the error of
@@ -93,12 +96,44 @@ def timed(fn: Any, *args: Any, repeat: int = 3) -> float:
     return best
 
 
+def shooting_row(
+    sweep: RoadSweep, f: float, states: np.ndarray, reference: np.ndarray, names: list[str],
+    newton: ct.ContinuationSettings,
+) -> None:  # fmt: skip
+    """The same measures for shooting: Newton from the reference's y(0), and a 2 % step."""
+    from enginemount.solvers.shooting import ShootingProblem
+
+    problem = ShootingProblem(sweep.forced_system([("hydraulic", f)]))
+    scale = problem.system.scale
+    x0 = states[0] / scale
+    t_res = timed(problem.residual, x0, f, repeat=1)
+    t_lin = timed(problem.linearise, x0, f, repeat=1)
+    warm = ct.correct(problem, x0, f, newton)
+    orbit = problem.orbit(warm.x, f).outputs
+    amplitudes = np.abs(np.fft.rfft(orbit, axis=0)[1]) * 2.0 / orbit.shape[0]
+    err, err_z = relative_errors(amplitudes, reference, names)
+    before = ct.correct(problem, warm.x, 0.98 * f, newton)
+    calls = problem.monodromies
+    t1 = time.perf_counter()
+    stepped = ct.correct(problem, before.x, f, newton)
+    t_step = time.perf_counter() - t1
+    print(
+        f"{f:5g} {'sh':>3} {problem.dimension:5d} {err:9.2e} {err_z:9.2e} {t_res:8.4f} {t_lin:7.3f} {'-':>7}"
+        f" {warm.iterations:7d} {0.02:5.3f} {stepped.iterations:7d} {problem.monodromies - calls:8d} {t_step:7.2f}"
+        f" {warm.converged and stepped.converged}",
+        flush=True,
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frequencies", default="2,10,25")
     parser.add_argument("--harmonics", default="8,16,32,64")
     parser.add_argument(
         "--sparse-lu", action="store_true", help="also time a sparse LU (scipy splu) of the HB Jacobian"
+    )
+    parser.add_argument(
+        "--shooting", action="store_true", help="also shooting (solvers/shooting.py, default settings), same measures"
     )
     parser.add_argument(
         "--time-only", action="store_true", help="only time marching at the sweeps' default settings, per point"
@@ -141,6 +176,8 @@ def main() -> None:
         system = road_system(model, f)
         times = np.arange(spp * q) / (spp * f)
         invariants = hb.conserved_quantities(system, f, states, times)  # one per mount: C1 P1 + C2 P2 - A_p X_e
+        if args.shooting:
+            shooting_row(sweep, f, states, reference, names, newton)
         for h in harmonics:
             samples = hb.default_samples(h)
             problem = hb.HarmonicBalanceProblem(system, h * q, multiple=q, samples=samples * q, invariants=invariants)
