@@ -21,14 +21,18 @@ On the default vehicle ``paper``, a Latin hypercube over the three mounts' axial
 Each cluster is started, and every worker has evaluated one design (the compiled code loaded
 from its cache), before the clock starts: the times are the study's, not the cluster's start.
 The load average of the machine is printed beside the times (a shared machine makes the
-efficiency look worse than it is). ``--quick`` runs 40 linear designs and 10 nonlinear ones on 3
-frequencies. The last line is ``efficiency: <E> linear_designs_per_s_2w: <rate>
-nonlinear_s: <seconds>``.
+efficiency look worse than it is), and so are the mean time of one design's evaluation on a
+worker and how busy the workers were (the sum of the evaluations' times over workers x wall
+time): with the workers busy near 100 %, an efficiency below it comes from each evaluation
+running slower (cores shared with other work), not from the scheduling. ``--quick`` runs 40
+linear designs and 10 nonlinear ones on 3 frequencies. The last line is
+``efficiency: <E> linear_designs_per_s_2w: <rate> nonlinear_s: <seconds>``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import logging
 import os
@@ -110,12 +114,16 @@ def timed_run(spec: StudySpec, workers: int) -> dict[str, Any]:
         summary = run_study(spec, Path(folder) / "study", client=client)
         seconds = time.perf_counter() - start
         load_after = os.getloadavg()[0]
+        with (Path(folder) / "study" / "study.csv").open() as handle:
+            busy = sum(float(row["seconds"]) for row in csv.DictReader(handle))
     return {
         "workers": workers,
         "designs": summary.total,
         "failed": summary.failed,
         "seconds": round(seconds, 3),
         "designs_per_s": round(summary.total / seconds, 3),
+        "mean_design_s": round(busy / summary.total, 4),
+        "worker_busy": round(busy / (workers * seconds), 4),
         "load_average_1min": [round(load_before, 2), round(load_after, 2)],
     }
 
@@ -139,7 +147,8 @@ def main() -> None:
         r = runs[workers]
         print(
             f"linear study, {r['designs']} designs on {workers} worker(s): {r['seconds']:.2f} s, "
-            f"{r['designs_per_s']:.2f} designs/s (load {r['load_average_1min'][0]:.1f} -> "
+            f"{r['designs_per_s']:.2f} designs/s, {r['mean_design_s']:.3f} s per design on a worker, workers busy "
+            f"{100 * r['worker_busy']:.0f} % (load {r['load_average_1min'][0]:.1f} -> "
             f"{r['load_average_1min'][1]:.1f}), {r['failed']} failed"
         )
     efficiency = runs[1]["seconds"] / (2 * runs[2]["seconds"])
