@@ -293,3 +293,23 @@ def test_identity_is_json(tmp_path: Path) -> None:
     record = identity(spec, studies_designs.sample(spec))
     assert json.loads(json.dumps(record)) == record
     assert record["designs"]["ids"][0] == "d0000" and len(record["designs"]["values"]) == 16
+
+
+def test_the_si_table_validates_to_the_same_vehicle_without_quantity_strings() -> None:
+    spec = load_study(EXAMPLE)
+    strings: list[str] = []
+
+    def walk(node: Any, path: str) -> None:
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if key != "source":
+                    walk(value, f"{path}.{key}")
+        elif isinstance(node, list):
+            for i, value in enumerate(node):
+                walk(value, f"{path}[{i}]")
+        elif isinstance(node, str):
+            strings.append(path.rsplit(".", 1)[-1])
+
+    walk(spec.vehicle_si_table, "")
+    assert set(strings) == {"name", "description", "type", "base", "command", "package_version"}
+    assert loading.from_dict(spec.vehicle_si_table, "vehicle").model == loading.load_vehicle("paper").model

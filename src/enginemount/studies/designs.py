@@ -228,9 +228,10 @@ def resolve(file: StudyFile, text: str = "", path: Path | None = None) -> StudyS
                 )
                 continue
             summaries.append(summary)
+    numbers = si_table(table, base)
     if not problems:
         for i, variable in enumerate(variables):
-            _check_extremes(i, variable, table, origin, problems)
+            _check_extremes(i, variable, numbers, origin, problems)
     if problems:
         raise ParameterError(problems, source=source)
     return StudySpec(
@@ -243,6 +244,7 @@ def resolve(file: StudyFile, text: str = "", path: Path | None = None) -> StudyS
         metrics=tuple(file.metrics),
         summaries=tuple(summaries),
         mount_type=mount_type,
+        vehicle_si_table=numbers,
     )
 
 
@@ -333,14 +335,42 @@ def assignments(spec: StudySpec, values: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def design_table(spec: StudySpec, design: str, values: dict[str, float]) -> dict[str, Any]:
+def si_table(table: dict[str, Any], parameters: loading.ParameterSet) -> dict[str, Any]:
+    """``table`` (a file's, as parsed) with each quantity string replaced by the SI value the
+    validated ``parameters`` hold at its path: the same set when validated, without parsing
+    the strings again. Strings that are not a number of the set (names, types, a ``base``, a
+    ``geometry`` table's values) are kept."""
+    tree = parameters.model.model_dump()
+
+    def walk(node: Any, prefix: str) -> Any:
+        if isinstance(node, dict):
+            if "value" in node and set(node) <= {"value", "source"}:
+                return {**node, "value": walk(node["value"], prefix)}
+            return {k: walk(v, f"{prefix}.{k}" if prefix else k) for k, v in node.items()}
+        if isinstance(node, list):
+            return [walk(v, f"{prefix}[{i}]") for i, v in enumerate(node)]
+        if isinstance(node, str) and prefix:
+            try:
+                value = paths.get(tree, prefix)
+            except (ParameterError, KeyError, IndexError, TypeError):
+                return node
+            if isinstance(value, float):
+                return value
+        return node
+
+    return dict(walk(table, ""))
+
+
+def design_table(spec: StudySpec, design: str, values: dict[str, float], si: bool = False) -> dict[str, Any]:
     """Design ``design`` as a vehicle file's table: the base vehicle's table with the design's paths set.
 
     The table is named after the study and design, its description says what was set, and the
     base's calibration record is left out (the rates it records the fit of may have changed).
+    ``si``: from :attr:`StudySpec.vehicle_si_table` (quantities as SI numbers; the same set).
     """
     note = f"study {spec.name!r}, design {design}"
-    table = paths.set_in_table(spec.vehicle_table, assignments(spec, values), source=f"set by {note}")
+    base = spec.vehicle_si_table if si and spec.vehicle_si_table else spec.vehicle_table
+    table = paths.set_in_table(base, assignments(spec, values), source=f"set by {note}")
     table["name"] = f"{spec.name}-{design}"
     changed = ", ".join(f"{v.path} = {values[v.path]:.6g}" for v in spec.variables)
     table["description"] = f"{note}: {spec.vehicle_origin} with {changed}"
@@ -350,7 +380,7 @@ def design_table(spec: StudySpec, design: str, values: dict[str, float]) -> dict
 
 def design_parameters(spec: StudySpec, design: str, values: dict[str, float]) -> loading.ParameterSet:
     """Design ``design`` validated through the loader, as its vehicle file would load."""
-    return loading.from_dict(design_table(spec, design, values), "vehicle", origin=f"design {design}")
+    return loading.from_dict(design_table(spec, design, values, si=True), "vehicle", origin=f"design {design}")
 
 
 def _header(spec: StudySpec, design: str, values: dict[str, float]) -> str:
@@ -366,7 +396,7 @@ def design_file(spec: StudySpec, design: str, values: dict[str, float]) -> tuple
     import tomli_w
 
     table = design_table(spec, design, values)
-    parameters = loading.from_dict(table, "vehicle", origin=f"design {design}")
+    parameters = design_parameters(spec, design, values)
     comment = "".join(f"# {line}\n" for line in _header(spec, design, values).splitlines())
     return comment + tomli_w.dumps(table), parameters
 

@@ -355,6 +355,9 @@ class StudySpec:
         The response summaries among them (:class:`Summary`).
     mount_type
         The type the sweeps run on (the study's ``mounts``, or the base vehicle's mounts' one type).
+    vehicle_si_table
+        ``vehicle_table`` with its quantity strings replaced by the SI values they validate to
+        (parsed once: a design is validated from it, and its file written from ``vehicle_table``).
     """
 
     file: StudyFile
@@ -367,6 +370,7 @@ class StudySpec:
     summaries: tuple[Summary, ...] = ()
     mount_type: str | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    vehicle_si_table: dict[str, Any] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
