@@ -69,6 +69,12 @@ class ContinuationSource(Protocol):
         ...
 
 
+#: Keep the Jacobian while the residual falls by this factor per iteration: a monodromy costs
+#: about six period maps on the vehicle (benchmarks/bench_periodic.py), so slower chord
+#: iterations are cheaper than refreshing it.
+CHORD_RATIO = 0.6
+
+
 @dataclass(frozen=True)
 class ContinuationSweepSettings:
     """Numerical settings of the continuation method (documented defaults, not physics).
@@ -82,7 +88,9 @@ class ContinuationSweepSettings:
 
     shooting: ShootingSettings = field(default_factory=lambda: ShootingSettings(rtol=3e-5, atol=3e-7))
     continuation: cont.ContinuationSettings = field(
-        default_factory=lambda: cont.ContinuationSettings(tolerance=1e-5, initial_step=0.05, max_step=0.3)
+        default_factory=lambda: cont.ContinuationSettings(
+            tolerance=1e-5, initial_step=0.05, max_step=0.5, chord_ratio=CHORD_RATIO, target_iterations=6
+        )
     )
     special_starts: bool = True
     #: Largest residual (scaled) of an interpolated row taken without a Newton correction.
@@ -211,7 +219,7 @@ class ContinuationMethod:
         the nearest continuation points, along the parameter: a piece is monotone in it); the
         orbit is sampled from there, and that integration's own residual decides: within
         ``row_tolerance`` the row is taken, otherwise it is corrected by Newton at the value
-        and sampled again."""
+        and sampled again (a chord Newton, on the last Jacobian of the piece)."""
         by_value = {problem.sweep_value(p): p for p in points}
         s = replace(self.settings.continuation, stability=False)
         out: dict[float, list[_Row]] = {}
@@ -219,14 +227,16 @@ class ContinuationMethod:
             lam = piece.branch.parameters
             states = piece.branch.states
             low, high = float(np.min(lam)), float(np.max(lam))
-            for value, point in by_value.items():
+            lin: cont.Linearisation | None = None  # the last one of this piece, for the chord
+            for value, point in sorted(by_value.items(), reverse=bool(lam[-1] < lam[0])):
                 if not low <= value <= high:
                     continue
                 x = _interpolate(lam, states, value)
                 try:
                     response, residual = shooting.sampled(x, value)
                     if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
-                        result = cont.correct(shooting, x, value, s)
+                        result = cont.correct(shooting, x, value, s, lin)
+                        lin = result.linearisation or lin
                         if not result.converged:
                             continue
                         x = result.x

@@ -22,6 +22,7 @@ change of the end time: dP/dlambda = dy/dlambda|_t + f(qT, y(qT)) q T'(lambda).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -253,8 +254,9 @@ class ShootingProblem:
     """The continuation protocol (:mod:`enginemount.solvers.continuation`) by shooting.
 
     Unknown x = y(0) / scale, parameter lambda; R(x, lambda) = P(x) / scale - x over
-    ``multiple`` forcing periods. Counters of period maps are kept (``maps``,
-    ``monodromies``) for the benchmarks.
+    ``multiple`` forcing periods. Counters of period maps and their compiled time are kept
+    (``maps``, ``monodromies``, ``steps``, ``seconds``, ``monodromy_seconds``) for the
+    benchmarks.
     """
 
     system: ForcedSystem
@@ -263,6 +265,8 @@ class ShootingProblem:
     maps: int = 0
     monodromies: int = 0
     steps: int = 0
+    seconds: float = 0.0
+    monodromy_seconds: float = 0.0
     dimension: int = field(init=False)
     _basis: np.ndarray = field(init=False, repr=False)
     _constraints: np.ndarray = field(init=False, repr=False)
@@ -312,12 +316,16 @@ class ShootingProblem:
         y_end = np.empty(n)
         stats = np.zeros(rb.N_STATS)
         h_max = system.period(parameter) / settings.steps_per_period
+        start = time.perf_counter()
         status = period_map(
             system.rhs, system.jac, p, p_plus, p_minus, inv_two_delta,
             np.ascontiguousarray(x * scale, dtype=np.float64), 0.0, duration, scale,
             settings.rtol, settings.atol, h_max, settings.max_steps, system.n_kinematic, monodromy,
             y_end, sensitivity, stats,
         )  # fmt: skip
+        elapsed = time.perf_counter() - start
+        self.seconds += elapsed
+        self.monodromy_seconds += elapsed if monodromy else 0.0
         self.maps += 1
         self.monodromies += int(monodromy)
         self.steps += int(stats[rb.STAT_STEPS])
