@@ -163,7 +163,9 @@ def test_an_optimisation_folder_is_refused() -> None:
         sens.choose_method({"kind": "optuna", "sampler": "tpe"}, None)
 
 
-def test_cli_writes_the_table_the_chart_and_the_report(saltelli: Path) -> None:
+def test_cli_writes_the_table_the_chart_and_the_report(tmp_path: Path) -> None:
+    sampler = {"kind": "saltelli", "base_samples": 16, "second_order": False, "seed": 4}
+    saltelli, _ = study_folder(tmp_path / "s", sampler)
     result = CliRunner().invoke(main, ["study", "sensitivity", str(saltelli), "--metric", PRODUCT])
     assert result.exit_code == 0, result.output
     assert "Sobol indices" in result.output and PRODUCT in result.output
