@@ -13,7 +13,9 @@ continuation (:mod:`enginemount.solvers.continuation`), docs/periodic-orbits.md:
    already is not continued again.
 2. **Pieces.** Each continued curve is cut at its events (folds, period doublings,
    Neimark-Sacker points): between two events no Floquet multiplier crosses the unit
-   circle, so the stability of a piece is that of its continuation points. The pieces are
+   circle, so the stability of a piece is that of its continuation points. At a period
+   doubling the period-2 branch born there is switched onto and continued too (its orbits
+   span two forcing periods: ``period_multiple`` 2, the half orders in the record). The pieces are
    the result's *branches*, numbered in the order found: branch 0 is the orbit continued
    from rest from the lowest value up to its first event.
 3. **Rows.** Every branch that spans a requested value gives the orbit there, corrected by
@@ -162,50 +164,81 @@ class ContinuationMethod:
         for point, begin, end in ends:
             for name, state in starts:
                 label = f"{name} at {begin:g}"
-                x0 = self._start_orbit(problem, shooting, point, begin, state, s, notes, label)
-                if x0 is None or any(self._on(shooting, c, x0, begin, s) for _, c in curves):
+                found = self._start_orbit(problem, shooting, point, begin, state, s, notes, label)
+                if found is None:
+                    continue
+                x0, own = found
+                if any(self._on(c, x0, begin, s) for _, c in curves if c.period_multiple == own.multiple):
                     continue
                 if low == high:
-                    lin = shooting.linearise(x0, begin)
-                    curve = cont.Branch(problem=shooting)
+                    lin = own.linearise(x0, begin)
+                    curve = cont.Branch(problem=own, period_multiple=own.multiple)
                     curve.points.append(cont.BranchPoint(
                         x0, begin, True, cont.is_stable(lin.multipliers, s.stability_margin), lin.multipliers,
                         0.0, 0, 1))  # fmt: skip
                 else:
-                    curve = cont.continue_branch(shooting, x0, begin, end, s)
+                    curve = cont.continue_branch(own, x0, begin, end, s)
+                    curve.period_multiple = own.multiple
                 for event in curve.events_of("failure"):
                     notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
                 curves.append((label, curve))
+                curves.extend(self._doubled(curve, label, low, high, s, notes))
         pieces: list[Piece] = []
         for label, curve in curves:
             pieces.extend(_cut(curve, label, len(pieces)))
         return pieces, shooting, notes
 
+    @staticmethod
+    def _doubled(
+        curve: cont.Branch, label: str, low: float, high: float, s: cont.ContinuationSettings, notes: list[str]
+    ) -> list[tuple[str, cont.Branch]]:
+        """The period-2 branch born at each period doubling of ``curve``, continued across
+        the interval (one level: a doubling on it is reported, not followed)."""
+        out = []
+        for event in curve.events_of("period-doubling"):
+            doubled = cont.switch_period_doubling(curve, event, low, high, s)
+            for failure in doubled.events_of("failure"):
+                notes.append(f"the period-2 branch at {event.parameter:g} from {label}: {failure.message}")
+            if doubled.points:
+                out.append((f"{label}, period 2 from {event.parameter:g}", doubled))
+        return out
+
     def _start_orbit(
         self, problem: ContinuationSource, shooting: ShootingProblem, point: Key, value: float, state: np.ndarray,
         s: cont.ContinuationSettings, notes: list[str], label: str,
-    ) -> np.ndarray | None:  # fmt: skip
-        """The orbit time marching reaches from ``state``, polished by Newton; None if none."""
+    ) -> tuple[np.ndarray, ShootingProblem] | None:  # fmt: skip
+        """The orbit time marching reaches from ``state``, polished by Newton, and its shooting
+        problem (over q forcing periods for a response of period q T); None if none."""
         point = _at(point, value)
         response = problem.start_run(point, state, self.settings.start_periods)
-        if response.status not in (0, NOT_CONVERGED) or (response.converged and response.period_multiple != 1):
-            why = response.message if response.status != 0 else f"period {response.period_multiple} response"
-            notes.append(f"no start orbit from {label}: {why}")
+        if response.status not in (0, NOT_CONVERGED):
+            notes.append(f"no start orbit from {label}: {response.message}")
             return None
+        own = shooting
+        if response.converged and response.period_multiple > 1:
+            own = ShootingProblem(shooting.system, response.period_multiple, shooting.settings)
         x = response.final_state / shooting.system.scale
-        result = cont.correct(shooting, x, value, s)
+        result = cont.correct(own, x, value, s)
         if not result.converged:
             notes.append(f"no start orbit from {label}: {result.message}")
             return None
-        return result.x
+        return result.x, own
 
     @staticmethod
-    def _on(shooting: ShootingProblem, curve: cont.Branch, x: np.ndarray, value: float,
-            s: cont.ContinuationSettings) -> bool:  # fmt: skip
-        """Whether the orbit x at ``value`` is one of the curve's orbits there."""
+    def _on(curve: cont.Branch, x: np.ndarray, value: float, s: cont.ContinuationSettings) -> bool:
+        """Whether the orbit x at ``value`` is one of the curve's orbits there (an orbit of
+        period q T is the same orbit from any of its q phases: each is compared)."""
         tolerance = max(1e3 * s.tolerance, 1e-4)
-        for row in cont.resample(curve, [value], replace(s, stability=False), shooting):
-            if row.converged and float(np.max(np.abs(row.x - x))) <= tolerance:
+        own = curve.problem
+        for row in cont.resample(curve, [value], replace(s, stability=False), own):
+            if not row.converged:
+                continue
+            phases = [row.x]
+            if isinstance(own, ShootingProblem) and own.multiple > 1:
+                single = ShootingProblem(own.system, 1, own.settings)
+                for _ in range(own.multiple - 1):
+                    phases.append(phases[-1] + single.residual_full(phases[-1], value))
+            if any(float(np.max(np.abs(phase - x))) <= tolerance for phase in phases):
                 return True
         return False
 
@@ -232,15 +265,16 @@ class ContinuationMethod:
                 if not low <= value <= high:
                     continue
                 x = _interpolate(lam, states, value)
+                own = piece.branch.problem if isinstance(piece.branch.problem, ShootingProblem) else shooting
                 try:
-                    response, residual = shooting.sampled(x, value)
+                    response, residual = own.sampled(x, value)
                     if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
-                        result = cont.correct(shooting, x, value, s, lin)
+                        result = cont.correct(own, x, value, s, lin)
                         lin = result.linearisation or lin
                         if not result.converged:
                             continue
                         x = result.x
-                        response, residual = shooting.sampled(x, value)
+                        response, residual = own.sampled(x, value)
                 except SolverFailure:
                     continue
                 record = problem.record(point, response)

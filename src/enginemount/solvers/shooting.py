@@ -338,6 +338,11 @@ class ShootingProblem:
         end, _ = self._run(x, parameter, monodromy=False)
         return self._project(end - x, x)
 
+    def residual_full(self, x: np.ndarray, parameter: float) -> np.ndarray:
+        """P(x) - x without the conserved quantities' projection (the map's step itself)."""
+        end, _ = self._run(x, parameter, monodromy=False)
+        return end - x
+
     def linearise(self, x: np.ndarray, parameter: float) -> Linearisation:
         """dR/dx = Phi - I, dR/dlambda, and the Floquet multipliers (eigenvalues of Phi)."""
         end, sensitivity = self._run(x, parameter, monodromy=True)

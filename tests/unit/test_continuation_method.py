@@ -1,0 +1,81 @@
+"""The continuation method on a system with a known period doubling (issue 10, item 2):
+the twin-well Duffing x'' + 0.3 x' - x + x^3 = gamma cos(1.2 t), swept in gamma over 0.2-0.3
+(Guckenheimer & Holmes 1983 §2.2: period 1 at gamma = 0.20, period 2 at 0.28; the doubling at
+0.2656, tests/validation/test_duffing_continuation.py). Past the doubling the method must give
+two orbits: the period-1 orbit, unstable, and the period-2 orbit switched onto, stable, whose
+record spans two forcing periods."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from enginemount.analyses.continuation_method import ContinuationMethod, ContinuationSweepSettings
+from enginemount.analyses.methods import SteadyStateRun
+from enginemount.analyses.points import Key, PointRecord
+from enginemount.solvers import continuation as ct
+from enginemount.solvers import reference_systems as rs
+from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings
+from enginemount.solvers.shooting import ShootingSettings
+
+DELTA, W = 0.3, 1.2
+
+
+@dataclass(frozen=True)
+class TwinWell:
+    """A continuation source: points ("twin", gamma)."""
+
+    def system(self, gamma: float = 0.2) -> rs.ReferenceSystem:
+        return rs.duffing(DELTA, -1.0, 1.0, gamma, frequency=W, parameter="force")
+
+    def forced_system(self, points: Sequence[Key]) -> rs.ReferenceSystem:
+        return self.system()
+
+    def sweep_value(self, point: Key) -> float:
+        return float(point[1])  # type: ignore[arg-type]
+
+    def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
+        return [("rest in the right well", np.array([1.0, 0.0]))]
+
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        system = self.system()
+        run = SteadyStateRun(
+            system.rhs, system.jac, system.output, system.pack(self.sweep_value(point)), state,
+            2 * math.pi / W, 2, system.scale, SteadyStateSettings(rtol=1e-9, atol=1e-11, max_periods=max_periods),
+            1,
+        )  # fmt: skip
+        return run.run()
+
+    def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
+        ok = response.status == 0
+        return PointRecord(ok, "", response.periods, response.period_multiple, response.steps, response.harmonics(1))
+
+
+def test_period_two_branch_switched_onto_at_the_doubling() -> None:
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2, max_parameter_step=0.01),
+        start_periods=200,
+    )
+    method = ContinuationMethod(settings=settings)
+    source = TwinWell()
+    gammas = [0.22, 0.25, 0.275]
+    points = [("twin", g) for g in gammas]
+    pieces, _, notes = method.branches(source, points)
+    assert not notes
+    # the period-2 branch is found twice (switched onto at the doubling, and started from the
+    # period-2 response time marching reaches at 0.275) unless the second is recognised
+    multiples = sorted(p.branch.period_multiple for p in pieces)
+    assert multiples.count(1) == 2 and multiples.count(2) >= 1
+    records = dict(zip(gammas, method.solve(source, points), strict=True))
+    for g in (0.22, 0.25):  # before the doubling: one orbit, period 1, stable
+        assert [(o.stable) for o in records[g].orbits] == [True]
+        assert records[g].period_multiple == 1
+    after = records[0.275]
+    assert sorted(o.stable for o in after.orbits) == [False, True]
+    # the stable one (the record shown) is the period-2 orbit
+    assert after.stable and after.period_multiple == 2
+    assert {o.branch for o in after.orbits} == {o.branch for o in after.orbits if o.harmonics is not None}
