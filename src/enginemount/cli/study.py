@@ -45,8 +45,9 @@ def study_run_command(
 
     Each design is written as DIR/designs/<design>.toml (a vehicle file every command accepts);
     results go to DIR/study.zarr and DIR/study.csv one design at a time, so a killed run loses
-    no finished design and --resume completes it. A design that fails is recorded with its
-    message (DIR/failures.csv) and the others go on; the exit status is then 3.
+    no finished design and --resume completes it; DIR/report.html summarises them at the end.
+    A design that fails is recorded with its message (DIR/failures.csv) and the others go on;
+    the exit status is then 3.
     """
     from enginemount.studies.runner import check_output, run_study
     from enginemount.studies.spec import load_study
@@ -62,6 +63,9 @@ def study_run_command(
     check_output(study, out, resume)
     with progress_runner("designs", quiet) as progress:
         summary = run_study(study, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
+    from enginemount.report.study import write_study_report
+
+    write_study_report(out)
     if not quiet:
         click.echo(
             f"{summary.computed} design(s) computed, {summary.skipped} already done, {summary.failed} failed "

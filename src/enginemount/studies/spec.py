@@ -29,6 +29,7 @@ from pydantic import Field, ValidationError, model_validator
 from enginemount.errors import ParameterError
 from enginemount.params.fields import StrictModel, quantity
 from enginemount.params.problems import _Collector
+from enginemount.studies.optimisation_spec import Optimisation
 
 #: Scalar metrics of :func:`enginemount.analyses.metrics.design_metrics`, by their public names.
 DESIGN_METRICS = (
@@ -283,6 +284,11 @@ class StudyFile(StrictModel):
         description="scalar metrics: design metrics by name (engine_mode_1_hz, ...) and response summaries "
         "(peak:engine_z:5:15, ...)",
         min_length=1,
+    )
+    optimisation: Optimisation | None = Field(
+        default=None,
+        description="objectives and constraints for enginemount optimise (docs/design-studies-analysis.md); "
+        "study run ignores it",
     )
 
 
