@@ -102,3 +102,38 @@ def test_cli_prints_and_writes_json() -> None:
     assert text.exit_code == 0 and "engine_mode_6_hz" in text.stdout and "peak_transmitted_force_z_n" in text.stdout
     bad = CliRunner().invoke(main, ["metrics", "--vehicle", "no-such-vehicle"])
     assert bad.exit_code == 2 and "no-such-vehicle" in bad.stderr
+
+
+def test_mode_placement_inside_outside_and_margins() -> None:
+    from enginemount.analyses.metrics import mode_placement
+    from enginemount.errors import InputError
+
+    placed = mode_placement([5.0, 8.0, 12.0], {3: (10.0, 11.0), 1: (4.0, 7.0)})
+    assert [p.mode for p in placed] == [1, 3]
+    assert placed[0].inside and placed[0].margin_hz == pytest.approx(1.0)  # 5 Hz: 1 Hz above 4
+    assert not placed[1].inside and placed[1].margin_hz == pytest.approx(-1.0)  # 12 Hz: 1 Hz above 11
+    edge = mode_placement([4.0], {1: (4.0, 6.0)})[0]
+    assert edge.inside and edge.margin_hz == 0.0
+    for bands in ({0: (1.0, 2.0)}, {4: (1.0, 2.0)}, {1: (3.0, 2.0)}, {1: (float("nan"), 2.0)}):
+        with pytest.raises(InputError, match="--mode-band"):
+            mode_placement([5.0, 8.0, 12.0], bands)
+
+
+def test_cli_mode_band_json_and_errors() -> None:
+    import json
+
+    from click.testing import CliRunner
+
+    from enginemount.cli import main
+
+    result = CliRunner().invoke(main, ["metrics", "--mode-band", "1:4:6", "--mode-band", "6:13:16", "--json"])
+    assert result.exit_code == 0, result.output
+    data = json.loads(result.stdout)
+    modes = data["metrics"]
+    placement = {p["mode"]: p for p in data["mode_placement"]}
+    assert placement[1]["frequency_hz"] == modes["engine_mode_1_hz"]
+    assert placement[1]["inside"] == (4.0 <= modes["engine_mode_1_hz"] <= 6.0)
+    assert placement[6]["inside"] == (13.0 <= modes["engine_mode_6_hz"] <= 16.0)
+    for bad in ("x", "1:4", "1:a:6", "9:1:2"):
+        result = CliRunner().invoke(main, ["metrics", "--mode-band", bad])
+        assert result.exit_code == 2 and "--mode-band" in result.stderr

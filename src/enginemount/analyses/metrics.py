@@ -15,6 +15,8 @@ types (docs/architecture.md):
   quotient, M and K the engine's 6 x 6 mass and mount stiffness (body held): zero exactly when
   the TRA rotation is a mode of the engine on its mounts, the TRA decoupling condition of
   Jeong and Singh (2000);
+- **mode placement**: each engine mode against a band given for it (:func:`mode_placement`:
+  inside or not, and the margin to the nearer edge);
 - **static deflection**: each mount's largest static deflection under gravity and their
   maximum, ``max_static_deflection_m`` (:func:`~enginemount.model.statics.static_equilibrium`);
 - **transmitted force**: the peak over 5-15 Hz of the first-harmonic amplitude of the total
@@ -27,6 +29,7 @@ The metric names are public: they mean the same in every study.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -86,6 +89,47 @@ class DesignMetrics:
     peak_transmitted_force_z_n: float
     peak_transmitted_force_frequency_hz: float
     scalars: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ModePlacement:
+    """One engine mode against the band it should lie in.
+
+    Attributes
+    ----------
+    mode
+        Its number (1-6, ascending frequency).
+    frequency_hz, low_hz, high_hz
+        Its frequency and the band [Hz].
+    inside
+        Whether low <= frequency <= high.
+    margin_hz
+        The distance to the nearer band edge, positive inside and negative outside [Hz].
+    """
+
+    mode: int
+    frequency_hz: float
+    low_hz: float
+    high_hz: float
+    inside: bool
+    margin_hz: float
+
+
+def mode_placement(frequencies_hz: Sequence[float], bands: Mapping[int, tuple[float, float]]) -> list[ModePlacement]:
+    """Each engine mode with a band (``{mode number: (low, high)}`` [Hz]) against it, by number.
+
+    An InputError names a mode number outside 1..len(frequencies_hz) or a band that is not two
+    finite values with low <= high."""
+    out = []
+    for mode, (low, high) in sorted(bands.items()):
+        if not 1 <= mode <= len(frequencies_hz):
+            raise InputError(f"--mode-band {mode}: the engine modes are numbered 1 to {len(frequencies_hz)}")
+        if not (math.isfinite(low) and math.isfinite(high) and 0 <= low <= high):
+            raise InputError(f"--mode-band {mode}: {low!r} to {high!r} Hz; give 0 <= low <= high, finite")
+        f = float(frequencies_hz[mode - 1])
+        margin = min(f - low, high - f)
+        out.append(ModePlacement(mode, f, float(low), float(high), low <= f <= high, margin))
+    return out
 
 
 def torque_roll_axis(model: vm.VehicleModel, modes: list[Mode] | None = None) -> TorqueRollAxis:

@@ -13,22 +13,32 @@ from enginemount.cli.options import mount_type_option, vehicle_option
 @main.command("metrics")
 @vehicle_option()
 @mount_type_option()
+@click.option(
+    "--mode-band",
+    "mode_bands",
+    multiple=True,
+    metavar="K:LOW:HIGH",
+    help="A band [Hz] engine mode K (1-6) should lie in, e.g. 1:4:7; repeatable. Adds mode placement.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON (SI units).")
 @guard
-def metrics_command(vehicle: str | None, mounts: str | None, as_json: bool) -> None:
+def metrics_command(vehicle: str | None, mounts: str | None, mode_bands: tuple[str, ...], as_json: bool) -> None:
     """Design metrics: the engine modes, the torque roll axis, static deflections, peak force.
 
     The six engine-dominant undamped modes (engine_mode_1_hz ... engine_mode_6_hz) with their
     dominant DOF and share; the torque roll axis, its angle to the roll mode's axis and its
     decoupling residual; each mount's largest static deflection (max_static_deflection_m);
     the peak total vertical mount force over 5-15 Hz under a 5 mm in-phase sine road on the
-    linearised vehicle (peak_transmitted_force_z_n).
+    linearised vehicle (peak_transmitted_force_z_n). With --mode-band, each banded mode's
+    placement: inside or not, and its margin to the nearer band edge (negative outside).
     """
-    from enginemount.analyses.metrics import design_metrics
+    from enginemount.analyses.metrics import design_metrics, mode_placement
     from enginemount.params import loading
 
+    bands = _bands(mode_bands)
     parameters = loading.load_vehicle(vehicle)
     result = design_metrics(parameters.model, mounts)  # type: ignore[arg-type]
+    placement = mode_placement(result.engine_modes_hz, bands)
     tra = result.torque_roll_axis
     if as_json:
         data = {
@@ -43,7 +53,12 @@ def metrics_command(vehicle: str | None, mounts: str | None, as_json: bool) -> N
             },
             "static_deflection_m": result.static_deflection_m,
             "peak_transmitted_force_frequency_hz": result.peak_transmitted_force_frequency_hz,
-        }
+            "mode_placement": [
+                {"mode": p.mode, "frequency_hz": p.frequency_hz, "low_hz": p.low_hz, "high_hz": p.high_hz,
+                 "inside": p.inside, "margin_hz": p.margin_hz}
+                for p in placement
+            ],
+        }  # fmt: skip
         click.echo(json.dumps(data, indent=2))
         return
     click.echo(f"design metrics of {parameters.origin}")
@@ -61,3 +76,30 @@ def metrics_command(vehicle: str | None, mounts: str | None, as_json: bool) -> N
         f"  peak_transmitted_force_z_n  {result.peak_transmitted_force_z_n:.6g} "
         f"(at {result.peak_transmitted_force_frequency_hz:.3g} Hz)"
     )
+    for p in placement:
+        where = "inside" if p.inside else "OUTSIDE"
+        click.echo(
+            f"  engine mode {p.mode} at {p.frequency_hz:.3f} Hz {where} {p.low_hz:g}-{p.high_hz:g} Hz "
+            f"(margin {p.margin_hz:+.3f} Hz)"
+        )
+
+
+def _bands(texts: tuple[str, ...]) -> dict[int, tuple[float, float]]:
+    """``K:LOW:HIGH`` texts as {K: (low, high)}; an InputError naming --mode-band otherwise."""
+    from enginemount.errors import InputError
+
+    bands: dict[int, tuple[float, float]] = {}
+    for text in texts:
+        parts = text.split(":")
+        try:
+            if len(parts) != 3:
+                raise ValueError
+            mode, low, high = int(parts[0]), float(parts[1]), float(parts[2])
+        except ValueError:
+            raise InputError(
+                f"--mode-band = {text!r}: give K:LOW:HIGH, the mode number and a band in Hz, e.g. 1:4:7"
+            ) from None
+        if mode in bands:
+            raise InputError(f"--mode-band = {text!r}: mode {mode} given twice")
+        bands[mode] = (low, high)
+    return bands
