@@ -86,3 +86,24 @@ def test_mount_stiffness_continuation_lists_every_branch(tmp_path: Path) -> None
     assert len({r["branch"] for r in rows if float(r["frequency_hz"]) == 10.0}) == 3
     for f in (9.0, 11.0):
         assert [r["stable"] for r in rows if float(r["frequency_hz"]) == f] == ["true"]
+
+
+def test_engine_sweep_continuation_equals_time_marching(tmp_path: Path) -> None:
+    """Every order, half orders included (zero for a period-1 orbit, as the time method gives),
+    within 1e-3 of each quantity's largest amplitude over the orders."""
+    out = {}
+    for method in ("continuation", "time"):
+        result = CliRunner().invoke(main, [
+            "sweep", "engine", "--rpm-min", "1500", "--rpm-max", "2500", "--points", "2", "--mounts", "rubber",
+            "--method", method, "--out", str(tmp_path / method), "--quiet",
+        ])  # fmt: skip
+        assert result.exit_code == 0, result.output
+        with (tmp_path / method / "sweep.csv").open() as handle:
+            out[method] = list(csv.DictReader(handle))
+    continued, marched = out["continuation"], out["time"]
+    assert len(continued) == len(marched)
+    for a, b in zip(continued, marched, strict=True):
+        assert (a["engine_speed_rpm"], a["order"], a["quantity"]) == (b["engine_speed_rpm"], b["order"], b["quantity"])
+        assert (a["branch"], a["stable"]) == ("0", "true")
+        largest = max(float(r["amplitude"]) for r in marched if r["quantity"] == b["quantity"])
+        assert abs(float(a["amplitude"]) - float(b["amplitude"])) <= 1e-3 * largest

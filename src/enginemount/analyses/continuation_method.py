@@ -280,7 +280,9 @@ class ContinuationMethod:
                 record = problem.record(point, response)
                 if not record.ok:
                     continue
-                orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, value))
+                orbit = OrbitRow(
+                    piece.number, piece.stable, record.harmonics, _multipliers(piece, value), record.spectrum
+                )
                 out.setdefault(value, []).append(
                     _Row(piece.number, piece.stable, record, orbit, x * shooting.system.scale)
                 )

@@ -17,7 +17,7 @@ JSON form
 ``re`` and ``im`` are the real and imaginary parts of the harmonics (outputs x harmonics),
 ``spectrum`` the amplitudes at the half orders (outputs x 4) or null. A record may also carry
 ``"branch"`` (int), ``"stable"`` (bool or null) and ``"orbits"`` (a list of
-``{"branch", "stable", "re", "im", "mu_re", "mu_im"}``, every periodic orbit found at the point,
+``{"branch", "stable", "re", "im", "mu_re", "mu_im", "spectrum"}``, every periodic orbit found at the point,
 :class:`OrbitRow`); a record without them is branch 0 of unknown stability with no orbit list. Floats are written by
 ``repr`` (NaN as ``NaN``), so a record read back is bit for bit the one written. This is the
 form the stores of earlier versions hold, so they resume unchanged.
@@ -49,12 +49,16 @@ class OrbitRow:
         Complex harmonics of every output (outputs x harmonics), as a record's.
     multipliers
         Floquet multipliers of the branch's continuation point nearest the point, or None.
+    spectrum
+        Amplitudes at the half orders (outputs x 4), as a record's, for an orbit over an even
+        number of excitation periods; else None.
     """
 
     branch: int
     stable: bool | None
     harmonics: np.ndarray | None
     multipliers: np.ndarray | None = None
+    spectrum: np.ndarray | None = None
 
     def to_json(self) -> dict[str, Any]:
         h, mu = self.harmonics, self.multipliers
@@ -65,14 +69,17 @@ class OrbitRow:
             "im": None if h is None else h.imag.tolist(),
             "mu_re": None if mu is None else np.real(mu).tolist(),
             "mu_im": None if mu is None else np.imag(mu).tolist(),
+            "spectrum": None if self.spectrum is None else np.asarray(self.spectrum, dtype=float).tolist(),
         }
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> OrbitRow:
         stable = data.get("stable")
+        spectrum = data.get("spectrum")
         return cls(
             int(data["branch"]), None if stable is None else bool(stable),
             _complex(data.get("re"), data.get("im")), _complex(data.get("mu_re"), data.get("mu_im")),
+            None if spectrum is None else np.array(spectrum, dtype=float),
         )  # fmt: skip
 
 

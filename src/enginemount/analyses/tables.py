@@ -164,6 +164,11 @@ def _orbits(
                     for k, order in enumerate(integer):
                         amplitude[i, b, j, columns[order], rows] = np.abs(orbit.harmonics[:, k])
                         phase[i, b, j, columns[order], rows] = np.degrees(np.angle(orbit.harmonics[:, k]))
+                    for k, order in enumerate(h for h in harmonics if not float(h).is_integer()):
+                        # the half orders from the orbit's subharmonic spectrum; zero without one
+                        half = orbit.spectrum[:, k] if orbit.spectrum is not None else 0.0
+                        amplitude[i, b, j, columns[order], rows] = half
+                        phase[i, b, j, columns[order], rows] = 0.0
                 if orbit.multipliers is not None:
                     mu = np.asarray(orbit.multipliers)
                     mu_re[i, b, j, : mu.size] = mu.real
