@@ -79,3 +79,37 @@ def test_period_two_branch_switched_onto_at_the_doubling() -> None:
     # the stable one (the record shown) is the period-2 orbit
     assert after.stable and after.period_multiple == 2
     assert {o.branch for o in after.orbits} == {o.branch for o in after.orbits if o.harmonics is not None}
+
+
+def test_tables_and_plot_of_coexisting_branches() -> None:
+    """Records with two orbits at one frequency (as the method gives inside a fold): the
+    dataset holds both with their stability, the CSV a row per branch, the figure draws the
+    unstable one dashed."""
+    from enginemount.analyses.points import OrbitRow
+    from enginemount.analyses.tables import assemble, csv_rows
+    from enginemount.model import vehicle as vm
+    from enginemount.params.loading import load_vehicle
+    from enginemount.plots.sweep import plot_road_figure
+
+    model = vm.build_model(load_vehicle("paper").model, "rubber")
+    n = len(vm.output_names(model))
+    low, high = np.full((n, 3), 1.0 + 0j), np.full((n, 3), 3.0 + 0j)
+    f = np.array([5.0, 6.0, 7.0])
+    records = {
+        ("rubber", 5.0): PointRecord(True, "", 0, 1, 0, low, None, 0, True, (OrbitRow(0, True, low),)),
+        ("rubber", 6.0): PointRecord(True, "", 0, 1, 0, low, None, 0, True,
+                                     (OrbitRow(0, True, low), OrbitRow(1, False, high))),
+        ("rubber", 7.0): PointRecord(True, "", 0, 1, 0, high, None, 1, False, (OrbitRow(1, False, high),)),
+    }  # fmt: skip
+    data = assemble({"rubber": model}, ("rubber",), f, "frequency", records, (1.0, 2.0, 3.0), "harmonic")
+    data.attrs["mount_names"] = ",".join(m.name for m in model.mounts)
+    assert list(data["orbit_branch"].values) == [0, 1]
+    assert data["orbit_present"].values.tolist() == [[[True, True, False], [False, True, True]]]
+    assert data["orbit_stable"].values[0, 1, 1] == 0 and data["stable"].values.tolist() == [[1, 1, 0]]
+    _, rows = csv_rows(data)
+    at_6 = {(r["branch"], r["stable"]) for r in rows if r["frequency_hz"] == 6.0}
+    assert at_6 == {(0, "true"), (1, "false")}
+    assert {r["amplitude"] for r in rows if r["frequency_hz"] == 6.0 and r["branch"] == 1} == {3.0}
+    figure = plot_road_figure(data, "engine_z")
+    dashed = [line for line in figure.axes[0].lines if line.get_linestyle() == "--" and "unstable" in line.get_label()]
+    assert len(dashed) == 1

@@ -38,6 +38,7 @@ def plot_road_figure(result: Any, quantity: str, title: str = "", axis: Any = No
         color, style = styles.get(str(kind), ("k", "-"))
         values = factor * result[quantity].sel(mount_type=kind, harmonic=1.0).values
         axis.plot(f, values, style, color=color, ms=3, label=f"{kind} mounts")
+        _other_branches(axis, result, str(kind), quantity, factor, color)
     if f.max() / f.min() > 10:
         axis.set_xscale("log")
     axis.set_xlabel("road frequency [Hz]")
@@ -47,6 +48,30 @@ def plot_road_figure(result: Any, quantity: str, title: str = "", axis: Any = No
     axis.legend(fontsize=8)
     axis.set_title(title or quantity, fontsize=9)
     return fig if fig is not None else axis.figure
+
+
+def _other_branches(axis: Any, result: Any, kind: str, quantity: str, factor: float, color: str) -> None:
+    """The continuation method's other branches at the first harmonic: unstable orbits dashed,
+    other stable ones dotted, each branch's ends marked (a fold or bifurcation where it meets
+    another branch: there a sweep jumps); nothing for the other methods."""
+    if "orbit_branch" not in result.dims:
+        return
+    f = result["frequency"].values
+    shown = result["branch"].sel(mount_type=kind).values
+    for b in result["orbit_branch"].values:
+        present = result["orbit_present"].sel(mount_type=kind, orbit_branch=b).values
+        values = factor * result["orbit_amplitude"].sel(mount_type=kind, orbit_branch=b, harmonic=1.0,
+                                                        quantity=quantity).values  # fmt: skip
+        stable = result["orbit_stable"].sel(mount_type=kind, orbit_branch=b).values
+        other = present & (shown != b)
+        if not other.any():
+            continue
+        unstable = bool(np.any(stable[present] == 0))
+        line = np.where(other | present, values, np.nan)
+        axis.plot(f, line, "--" if unstable else ":", color=color, lw=1.2,
+                  label=f"{kind}: branch {int(b)}" + (" (unstable)" if unstable else ""))  # fmt: skip
+        ends = np.flatnonzero(present)
+        axis.plot(f[ends[[0, -1]]], line[ends[[0, -1]]], "D", color=color, ms=5, mfc="none")
 
 
 def road_figures(result: Any) -> dict[str, Any]:
