@@ -12,6 +12,10 @@ On the default vehicle ``paper``, a Latin hypercube over the three mounts' axial
     torque roll axis), ``--designs`` designs (200) on a local cluster of 1 worker process and of
     2; it prints each wall time, designs per second and the parallel efficiency
     E = T1 / (2 T2) (the target is at least 80 %);
+It also measures the machine's own ceiling: two processes of a pure Python loop against one
+(on two independent cores 100 %; a shared or throttled machine gives less, and a study cannot
+do better than its machine).
+
 (b) the nonlinear study: the same variables with the time-marching road sweep (periodic steady
     state of the nonlinear model at each frequency, hydraulic mounts) on a modest grid of
     ``--nonlinear-points`` frequencies (5), linearly from 6 to 14 Hz around the engine modes, and
@@ -35,6 +39,7 @@ import argparse
 import csv
 import json
 import logging
+import math
 import os
 import platform
 import tempfile
@@ -128,6 +133,36 @@ def timed_run(spec: StudySpec, workers: int) -> dict[str, Any]:
     }
 
 
+def _loop(n: int) -> float:
+    total = 0.0
+    for i in range(n):
+        total += i * 0.5
+    return total
+
+
+def machine_ceiling(n: int = 6_000_000, repeat: int = 3) -> float:
+    """What the machine itself allows: the time of one pure loop over the time of two run at
+    once in two processes (1.0 on two independent cores; a shared or throttled machine gives
+    less, and no study can do better than that). The best of ``repeat`` tries of each."""
+    import multiprocessing
+
+    one = min(_timed(_loop, n) for _ in range(repeat))
+    with multiprocessing.get_context("spawn").Pool(2) as pool:
+        pool.map(_loop, [1000, 1000])  # started before the clock
+        two = math.inf
+        for _ in range(repeat):
+            start = time.perf_counter()
+            pool.map(_loop, [n, n])
+            two = min(two, time.perf_counter() - start)
+    return one / two
+
+
+def _timed(fn: Any, n: int) -> float:
+    start = time.perf_counter()
+    fn(n)
+    return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="40 linear designs, 10 nonlinear on 3 frequencies")
@@ -152,7 +187,12 @@ def main() -> None:
             f"{r['load_average_1min'][1]:.1f}), {r['failed']} failed"
         )
     efficiency = runs[1]["seconds"] / (2 * runs[2]["seconds"])
+    ceiling = machine_ceiling()
     print(f"parallel efficiency on 2 workers: {100 * efficiency:.1f} % (target >= 80 %)")
+    print(
+        f"machine ceiling: two processes of a pure Python loop run at {100 * ceiling:.0f} % of one "
+        f"(the study's efficiency relative to it: {100 * efficiency / ceiling:.0f} %)"
+    )
     nonlinear = timed_run(study(args.nonlinear_designs, True, args.nonlinear_points), 2)
     print(
         f"nonlinear road-sweep study (time marching, hydraulic mounts, {args.nonlinear_points} frequencies "
@@ -162,6 +202,7 @@ def main() -> None:
     )
     result = {
         "linear": {"1_worker": runs[1], "2_workers": runs[2], "parallel_efficiency": round(efficiency, 4)},
+        "machine_ceiling": round(ceiling, 4),
         "nonlinear": {**nonlinear, "frequencies": args.nonlinear_points, "band_hz": [6.0, 14.0]},
         "quick": args.quick,
         "cpus": os.cpu_count(),

@@ -13,6 +13,7 @@ its ``failures.csv`` line go first; its ``study.csv`` row after): a design whose
 
 from __future__ import annotations
 
+import asyncio
 import csv
 import json
 import math
@@ -390,16 +391,20 @@ def _quantities(spec: StudySpec) -> tuple[list[str], list[str]]:
 
 
 def _set_rows(arrays: dict[str, Any], columns: dict[str, list[tuple[int, Any]]]) -> None:
-    """Set row k of each named array to its value, one call per array for all its rows."""
-    for name, items in columns.items():
-        array = arrays[name]
-        rows = dict(items)
-        ks = sorted(rows)
-        values = np.stack([np.asarray(rows[k], dtype=array.dtype) for k in ks])
-        if len(ks) == 1:
-            array[ks[0]] = values[0]
-        else:
-            array.set_orthogonal_selection((np.array(ks), *([slice(None)] * (array.ndim - 1))), values)
+    """Set row k of each named array to its value: every (array, row) chunk written at once,
+    concurrently, in one round trip to zarr's event loop (one call per array and row costs a
+    round trip each, about 14 ms, which made the client slower than two workers)."""
+    from zarr.core.sync import sync
+
+    async def write_all() -> None:
+        writes = []
+        for name, items in columns.items():
+            array = arrays[name]
+            for k, value in items:
+                writes.append(array.async_array.setitem(k, np.asarray(value, dtype=array.dtype)))
+        await asyncio.gather(*writes)
+
+    sync(write_all())
 
 
 def _append(path: Path, header: list[str] | None, rows: list[list[Any]]) -> None:
