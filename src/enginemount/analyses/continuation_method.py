@@ -269,9 +269,12 @@ class ContinuationMethod:
                 try:
                     response, residual = own.sampled(x, value)
                     if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
-                        result = cont.correct(own, x, value, s, lin)
+                        result: cont.CorrectorResult | None = cont.correct(own, x, value, s, lin)
+                        assert result is not None
                         lin = result.linearisation or lin
                         if not result.converged:
+                            result = _walk(own, piece, value, s)
+                        if result is None or not result.converged:
                             continue
                         x = result.x
                         response, residual = own.sampled(x, value)
@@ -289,6 +292,23 @@ class ContinuationMethod:
         for rows in out.values():
             rows.sort(key=lambda r: r.branch)
         return out
+
+
+def _walk(
+    problem: ShootingProblem, piece: Piece, value: float, s: cont.ContinuationSettings
+) -> cont.CorrectorResult | None:
+    """The orbit at ``value`` reached by continuing the piece from its continuation point
+    nearest it (where the interpolated start's Newton failed: a sparse piece, a sharp turn);
+    None if that continuation does not end exactly at ``value`` on the same side."""
+    lam = piece.branch.parameters
+    k = int(np.argmin(np.abs(lam - value)))
+    if lam[k] == value:
+        return cont.correct(problem, piece.branch.points[k].x, value, s)
+    walked = cont.continue_branch(problem, piece.branch.points[k].x, float(lam[k]), value, replace(s, stability=False))
+    if not walked.points or walked.points[-1].parameter != value:
+        return None
+    end = walked.points[-1]
+    return cont.CorrectorResult(end.x, value, True, end.iterations, 0, 0.0, None, False)
 
 
 def _interpolate(parameters: np.ndarray, states: np.ndarray, value: float) -> np.ndarray:
