@@ -138,6 +138,21 @@ def _read_toml(path: Path, origin: str) -> dict[str, Any]:
         raise ParameterError(f"cannot read the file: {exc.strerror}", source=origin) from None
 
 
+def read_toml_text(path: str | Path, what: str) -> tuple[dict[str, Any], str, str]:
+    """The table of the TOML file at ``path``, its text and its origin (the path as text); a
+    ParameterError naming the file (``what``: "study file", ...) if it cannot be read or parsed."""
+    source = Path(path)
+    origin = str(source)
+    try:
+        text = source.read_text()
+    except OSError as exc:
+        raise ParameterError(f"cannot read the {what}: {exc.strerror}", source=origin) from None
+    try:
+        return tomllib.loads(text), text, origin
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
+
+
 def _strip_sources(tree: Any, prefix: str, sources: dict[str, str]) -> Any:
     """Replace ``{value=..., source=...}`` leaves by their value, recording the source."""
     if isinstance(tree, dict):

@@ -30,7 +30,6 @@ a metric that could not be computed (NaN) violates every constraint on it by 1.
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Any, Literal
 
@@ -38,6 +37,7 @@ from pydantic import Field, ValidationError, model_validator
 
 from enginemount.errors import ParameterError
 from enginemount.params.fields import StrictModel
+from enginemount.params.loading import read_toml_text
 from enginemount.params.problems import _Collector
 
 
@@ -140,16 +140,7 @@ class Optimisation(StrictModel):
 def read_optimisation(path: str | Path) -> tuple[Optimisation, dict[str, Any], str]:
     """The ``[optimisation]`` table of a study file validated, the rest of the file's table (to be
     validated as a study) and the file's text."""
-    source = Path(path)
-    origin = str(source)
-    try:
-        text = source.read_text()
-    except OSError as exc:
-        raise ParameterError(f"cannot read the study file: {exc.strerror}", source=origin) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
+    data, text, origin = read_toml_text(path, "study file")
     table = data.pop("optimisation", None)
     if table is None:
         raise ParameterError("optimisation: missing; an optimised study needs an [optimisation] table", source=origin)

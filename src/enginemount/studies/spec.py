@@ -19,15 +19,14 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 from pydantic import Field, ValidationError, model_validator
 
-from enginemount.errors import ParameterError
 from enginemount.params.fields import StrictModel, quantity
+from enginemount.params.loading import read_toml_text
 from enginemount.params.problems import _Collector
 from enginemount.studies.optimisation_spec import Optimisation
 
@@ -435,16 +434,7 @@ _AXIS_UNIT = {"road": "Hz", "engine": "rpm"}
 
 def read_study_file(path: str | Path) -> tuple[StudyFile, str]:
     """The study file validated as written (no resolution against the vehicle), and its text."""
-    source = Path(path)
-    origin = str(source)
-    try:
-        text = source.read_text()
-    except OSError as exc:
-        raise ParameterError(f"cannot read the study file: {exc.strerror}", source=origin) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
+    data, text, origin = read_toml_text(path, "study file")
     return validate_study_table(data, origin), text
 
 
