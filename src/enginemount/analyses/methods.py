@@ -73,12 +73,16 @@ class SteadyStateRun:
     settings: SteadyStateSettings
     n_kinematic: int = 0
 
-    def run(self, initial_state: np.ndarray | None = None) -> PeriodicResponse:
-        """Integrate to the periodic steady state from ``initial_state`` (default: the run's own)."""
+    def run(self, initial_state: np.ndarray | None = None, max_periods: int | None = None) -> PeriodicResponse:
+        """Integrate to the periodic steady state from ``initial_state`` (default: the run's own),
+        for at most ``max_periods`` periods if given (not below the settings' ``min_periods``)."""
+        settings = self.settings
+        if max_periods is not None:
+            settings = replace(settings, max_periods=max(max_periods, settings.min_periods))
         return run_steady_state(
             self.rhs, self.jac, self.output, self.parameters,
             self.initial_state if initial_state is None else initial_state,
-            self.period, self.n_outputs, self.scale, self.settings, n_kinematic=self.n_kinematic,
+            self.period, self.n_outputs, self.scale, settings, n_kinematic=self.n_kinematic,
         )  # fmt: skip
 
 

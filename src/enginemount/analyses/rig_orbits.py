@@ -71,9 +71,7 @@ class RigSource:
         return [("rest", np.zeros(hem.N_STATES)), *hem.TYPE.special_starts(self.problem.mounts[0])]
 
     def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
-        run = self.problem.steady_state_run((0, "rest", point[2], point[3]))
-        limited = replace(run.settings, max_periods=max(max_periods, run.settings.min_periods))
-        return replace(run, settings=limited).run(state)
+        return self.problem.steady_state_run((0, "rest", point[2], point[3])).run(state, max_periods)
 
     def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
         return self.problem.record(point, response)

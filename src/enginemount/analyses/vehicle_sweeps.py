@@ -10,8 +10,9 @@ per harmonic (linear). A branch is the points of one mount type in the order giv
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -85,7 +86,7 @@ def check_mount_types(mount_types: Sequence[str]) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class VehicleSweep:
+class VehicleSweep(ABC):
     """What the road and engine sweeps share: a model per mount type, the settings, the
     record of a run, the linear models."""
 
@@ -124,8 +125,9 @@ class VehicleSweep:
             self._linear[kind] = linear.linearise(self.models[kind])
         return self._linear[kind]
 
+    @abstractmethod
     def steady_state_run(self, point: Key) -> SteadyStateRun:
-        raise NotImplementedError
+        """The time-marching run of ``point`` from rest (each sweep defines its excitation)."""
 
     # ---------------------------------------------------------------- for the continuation method
     def sweep_value(self, point: Key) -> float:
@@ -165,9 +167,7 @@ class VehicleSweep:
     def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
         """Time marching towards the steady state of ``point`` from ``state``, at most
         ``max_periods`` forcing periods (the continuation method's start)."""
-        run = self.steady_state_run(point)
-        limited = replace(run.settings, max_periods=max(max_periods, run.settings.min_periods))
-        return replace(run, settings=limited).run(state)
+        return self.steady_state_run(point).run(state, max_periods)
 
 
 @dataclass(frozen=True)
