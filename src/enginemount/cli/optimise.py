@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
-from enginemount.cli.options import check_workers, quiet_option
+from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
 from enginemount.cli.progress import progress_runner
 from enginemount.errors import InputError
 
@@ -20,13 +20,8 @@ from enginemount.errors import InputError
 @click.option(
     "--out", "out", required=True, metavar="DIR", help="Folder for best.toml, optimisation.json and the trials."
 )
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="ADDRESS",
-    help="An existing dask scheduler (tcp://host:port); default: a local cluster of worker processes.",
-)
-@click.option("--workers", default=None, type=int, help="Worker processes of the local cluster (default: all cores).")
+@scheduler_option()
+@cluster_workers_option()
 @click.option("--resume", is_flag=True, help="Replay the optimisation in DIR, computing only the trials it lacks.")
 @click.option("--no-report", is_flag=True, help="Do not write DIR/report.html.")
 @quiet_option("No progress bar and no summary.")
@@ -49,9 +44,7 @@ def optimise_command(
     from enginemount.studies.optimise import check_output, load_optimisation_study, optimise
     from enginemount.studies.runner import cluster_client
 
-    check_workers(workers)
-    if scheduler is not None and workers is not None:
-        raise InputError("--workers: only for the local cluster; an existing cluster (--scheduler) has its own workers")
+    check_cluster(scheduler, workers)
     if not Path(spec).is_file():
         raise InputError(f"SPEC = {spec!r}: no such study file")
     study, optimisation = load_optimisation_study(spec)

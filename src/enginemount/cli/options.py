@@ -69,6 +69,32 @@ def workers_option() -> Decorator:
     return click.option("--workers", default=None, type=int, help="Parallel threads (default: all cores).")
 
 
+def scheduler_option() -> Decorator:
+    """``--scheduler ADDRESS``: an existing dask cluster (checked by :func:`check_cluster`)."""
+    return click.option(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="An existing dask scheduler (tcp://host:port); default: a local cluster of worker processes.",
+    )
+
+
+def cluster_workers_option() -> Decorator:
+    """``--workers N``: worker processes of the local cluster (checked by :func:`check_cluster`)."""
+    return click.option(
+        "--workers", default=None, type=int, help="Worker processes of the local cluster (default: all cores)."
+    )
+
+
+def check_cluster(scheduler: str | None, workers: int | None) -> None:
+    """``--workers`` at least 1 and only without ``--scheduler``; ``--scheduler`` not empty."""
+    check_workers(workers)
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers: only for the local cluster; an existing cluster (--scheduler) has its own workers")
+    if scheduler is not None and not scheduler.strip():
+        raise InputError("--scheduler = '': give the scheduler's address, e.g. tcp://host:8786")
+
+
 def quiet_option(help: str) -> Decorator:
     """``--quiet``: what it leaves out is the command's own."""
     return click.option("--quiet", is_flag=True, help=help)

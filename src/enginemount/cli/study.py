@@ -15,7 +15,7 @@ from pathlib import Path
 import click
 
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
-from enginemount.cli.options import check_workers, quiet_option
+from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
 from enginemount.cli.progress import progress_runner
 from enginemount.errors import InputError
 
@@ -28,13 +28,8 @@ def study_group() -> None:
 @study_group.command("run")
 @click.argument("spec", metavar="SPEC")
 @click.option("--out", "out", required=True, metavar="DIR", help="Folder for study.zarr, study.csv and designs/.")
-@click.option(
-    "--scheduler",
-    default=None,
-    metavar="ADDRESS",
-    help="An existing dask scheduler (tcp://host:port); default: a local cluster of worker processes.",
-)
-@click.option("--workers", default=None, type=int, help="Worker processes of the local cluster (default: all cores).")
+@scheduler_option()
+@cluster_workers_option()
 @click.option("--resume", is_flag=True, help="Compute only the designs missing from DIR (same study file).")
 @quiet_option("No progress bar and no summary.")
 @guard
@@ -52,11 +47,7 @@ def study_run_command(
     from enginemount.studies.runner import check_output, run_study
     from enginemount.studies.spec import load_study
 
-    check_workers(workers)
-    if scheduler is not None and workers is not None:
-        raise InputError("--workers: only for the local cluster; an existing cluster (--scheduler) has its own workers")
-    if scheduler is not None and not scheduler.strip():
-        raise InputError("--scheduler = '': give the scheduler's address, e.g. tcp://host:8786")
+    check_cluster(scheduler, workers)
     if not Path(spec).is_file():
         raise InputError(f"SPEC = {spec!r}: no such study file")
     study = load_study(spec)
