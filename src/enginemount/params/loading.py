@@ -28,6 +28,8 @@ lines name the field path, the value and what is allowed.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import json
 import math
 import tomllib
@@ -82,6 +84,57 @@ class ParameterSet:
     sources: dict[str, str] = field(default_factory=dict)
     derived: dict[str, str] = field(default_factory=dict)
     sized_to_rate: tuple[str, ...] = ()
+    table: dict[str, Any] | None = field(default=None, repr=False, compare=False)
+    """The set as its file gives it (parsed TOML, values as written): what :meth:`replace`
+    sets values in and :meth:`write` writes. ``None`` for a set built from a bare model."""
+
+    @property
+    def kind(self) -> Kind:
+        """``"vehicle"`` or ``"mount"``."""
+        return "mount" if isinstance(self.model, MountFile) else "vehicle"
+
+    def get(self, path: str) -> Any:
+        """The value (SI) at a parameter path such as ``"mounts.rear.rates[2]"``."""
+        from enginemount.params import paths
+
+        return paths.get(self.model, path)
+
+    def replace(self, values: dict[str, Any], *, source: str | None = None) -> ParameterSet:
+        """A new set with the values at the given paths replaced, validated as a file would be.
+
+        Parameters
+        ----------
+        values
+            Parameter path (``"mounts.rear.rates[2]"``, wildcards such as
+            ``"mounts.*.hydraulic.track_inertia"`` allowed) to its new value: a number in SI or
+            a quantity string (``"40 kN/m"``).
+        source
+            Recorded as each replaced value's source; default ``"set by ParameterSet.replace"``.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown path, or a value the field does not allow (naming both).
+        """
+        from enginemount.params import paths
+
+        if self.table is None:
+            raise InputError(f"{self.origin}: a set built from a bare model has no file table to replace values in")
+        if not isinstance(values, dict) or not values:
+            raise InputError(f"replace: values = {values!r}: give a non-empty dict of parameter path to value")
+        changed = ", ".join(f"{path} = {value!r}" for path, value in values.items())
+        origin = f"{self.origin} with {changed}"
+        _, replaced = paths.replace(self.table, values, self.kind, origin, source or "set by ParameterSet.replace")
+        return replaced  # type: ignore[no-any-return]
+
+    def write(self, path: str | Path) -> Path:
+        """Write the set as a TOML parameter file (atomically) that every command accepts."""
+        from enginemount.params.writing import write_parameter_file
+
+        if self.table is None:
+            raise InputError(f"{self.origin}: a set built from a bare model has no file table to write")
+        write_parameter_file(dict(self.table), self.kind, path, f"enginemount parameter set: {self.origin}")
+        return Path(path)
 
     def rows(self) -> list[tuple[str, Any, str, str]]:
         """(path, SI value, unit, source) for every leaf value."""
@@ -405,7 +458,8 @@ def load(name_or_path: str | Path | None, kind: Kind) -> ParameterSet:
     if name_or_path is None:
         name_or_path = DEFAULT_VEHICLE if kind == "vehicle" else DEFAULT_MOUNT
     path, origin = locate(name_or_path, kind)
-    return _validate(_read_toml(path, origin), kind, origin)
+    table = _read_toml(path, origin)
+    return dataclasses.replace(_validate(copy.deepcopy(table), kind, origin), table=table)
 
 
 def load_vehicle(name_or_path: str | Path | None = None) -> ParameterSet:
@@ -420,7 +474,7 @@ def load_mount(name_or_path: str | Path | None = None) -> ParameterSet:
 
 def from_dict(data: dict[str, Any], kind: Kind, origin: str = "<dict>") -> ParameterSet:
     """Validate a parameter set given as a dictionary (as parsed from TOML)."""
-    return _validate(data, kind, origin)
+    return dataclasses.replace(_validate(copy.deepcopy(data), kind, origin), table=copy.deepcopy(data))
 
 
 def iter_leaves(model: BaseModel, prefix: str = "") -> list[tuple[str, Any, str]]:
