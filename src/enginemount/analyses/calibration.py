@@ -17,6 +17,7 @@ a factor :data:`RATE_FACTOR` of its base value (positive and physical). Solved b
 
 from __future__ import annotations
 
+import copy
 import math
 import tomllib
 from collections.abc import Collection
@@ -145,11 +146,21 @@ def calibrate(
     )
 
 
-def calibrated_table(base: str | Path, result: CalibrationResult, *, name: str, command: str) -> dict[str, Any]:
-    """The base set's TOML table with the fitted rates and a ``[calibration]`` record."""
-    path, origin = locate(base, "vehicle")
-    with path.open("rb") as handle:
-        data = tomllib.load(handle)
+def calibrated_table(
+    base: str | Path | ParameterSet, result: CalibrationResult, *, name: str, command: str
+) -> dict[str, Any]:
+    """The base set's TOML table with the fitted rates and a ``[calibration]`` record.
+
+    ``base`` is the set's built-in name or file path, or the loaded set itself (its file table).
+    """
+    if isinstance(base, ParameterSet):
+        if base.table is None:
+            raise InputError(f"{base.origin}: a set built from a bare model has no file table to calibrate")
+        data, origin = copy.deepcopy(base.table), base.origin
+    else:
+        path, origin = locate(base, "vehicle")
+        with path.open("rb") as handle:
+            data = tomllib.load(handle)
     base_set = _plain(data.get("name", origin))
     data["name"] = name
     data["description"] = (
