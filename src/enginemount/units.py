@@ -46,17 +46,36 @@ def to_si(value: Any, unit: str, what: str = "value") -> float:
     """
     if isinstance(value, bool):
         raise InputError(f"{what} = {value!r}: expected a number or a quantity in {unit}")
-    if isinstance(value, (int, float)):
-        number = float(value)
+    if isinstance(value, int):
+        try:
+            number = float(value)
+        except OverflowError:
+            raise InputError(f"{what} = {shown(value)}: too large a number (in {unit})") from None
+    elif isinstance(value, float):
+        number = value
     elif isinstance(value, str):
         number = _parse(value, unit, what)
     else:
         raise InputError(
-            f"{what} = {value!r}: expected a number or a quantity string in {unit}, got {type(value).__name__}"
+            f"{what} = {shown(value)}: expected a number or a quantity string in {unit}, got {type(value).__name__}"
         )
     if not math.isfinite(number):
-        raise InputError(f"{what} = {value!r}: must be a finite number (in {unit})")
+        raise InputError(f"{what} = {shown(value)}: must be a finite number (in {unit})")
     return number
+
+
+#: Longest quantity text read: a number and a unit are short; a longer text is refused unread
+#: (the parser's time and recursion grow with it).
+MAX_QUANTITY_LENGTH = 200
+
+
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)``, cut to about ``limit`` characters for an error message."""
+    text = repr(value)
+    if len(text) <= limit:
+        return text
+    size = f" ({len(value)} characters)" if isinstance(value, str) else ""
+    return text[: limit - 4] + "..." + text[-1] + size
 
 
 def _parse(text: str, unit: str, what: str) -> float:
@@ -66,17 +85,30 @@ def _parse(text: str, unit: str, what: str) -> float:
     stripped = text.strip()
     if not stripped:
         raise InputError(f"{what} = {text!r}: empty; expected a quantity in {unit}")
+    if len(stripped) > MAX_QUANTITY_LENGTH:
+        raise InputError(
+            f"{what} = {shown(text)}: too long for a quantity in {unit} (at most {MAX_QUANTITY_LENGTH} characters)"
+        )
     try:
         quantity = registry.Quantity(stripped)
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError, SyntaxError) as exc:
-        raise InputError(f"{what} = {text!r}: cannot read it as a quantity in {unit} ({exc})") from None
-    if not isinstance(quantity, registry.Quantity):
-        return float(quantity)
-    if quantity.dimensionless and quantity.units == registry.dimensionless:
-        return float(quantity.magnitude)
-    try:
-        return float(quantity.to(unit).magnitude)
+        if not isinstance(quantity, registry.Quantity):
+            return _real(quantity)
+        if quantity.dimensionless and quantity.units == registry.dimensionless:
+            return _real(quantity.magnitude)
+        return _real(quantity.to(unit).magnitude)
     except pint.errors.DimensionalityError:
         raise InputError(
-            f"{what} = {text!r}: has units of {quantity.units:~}, which cannot be converted to {unit}"
+            f"{what} = {shown(text)}: has units of {quantity.units:~}, which cannot be converted to {unit}"
         ) from None
+    except Exception as exc:  # any failure to read a typed text is the text's fault
+        # pint's parser raises what its tokenizer and evaluator raise: SyntaxError, TokenError,
+        # ZeroDivisionError ("5 mm / 0"), OverflowError ("2 ** 100000"), RecursionError, ...
+        reason = f"{type(exc).__name__}: {exc}" if not isinstance(exc, pint.errors.PintError) else str(exc)
+        raise InputError(f"{what} = {shown(text)}: cannot read it as a quantity in {unit} ({reason[:120]})") from None
+
+
+def _real(magnitude: Any) -> float:
+    """A parsed magnitude as a float; a complex, huge or non-numeric one is an error."""
+    if isinstance(magnitude, complex):
+        raise ValueError("a complex number is not a quantity")
+    return float(magnitude)

@@ -99,6 +99,11 @@ class ParameterSet:
 
         return paths.get(self.model, path)
 
+    def hydraulic_mount(self, name: str | None = None) -> tuple[str, HydraulicMountParameters]:
+        """The name and hydraulic parameters of the vehicle's mount ``name`` (default: its first),
+        or of a mount file's mount."""
+        return mount_of(self, name)
+
     def replace(self, values: dict[str, Any], *, source: str | None = None) -> ParameterSet:
         """A new set with the values at the given paths replaced, validated as a file would be.
 
@@ -165,30 +170,58 @@ def builtin_names(kind: Kind) -> list[str]:
 
 
 def locate(name_or_path: str | Path, kind: Kind) -> tuple[Path, str]:
+    """The file of a built-in set name or a path, and its origin (``built-in NAME`` or the path)."""
     text = str(name_or_path)
-    path = Path(text).expanduser()
-    if path.is_file():
-        return path, str(path)
+    shown = _show(text if len(text) <= 80 else text[:60] + "..." + text[-10:])
+    path = Path(text).expanduser() if "\x00" not in text else None
+    try:
+        if path is not None and path.is_file():
+            return path, str(path)
+        exists = path is not None and path.exists()
+        is_dir = path is not None and path.is_dir()
+    except (OSError, ValueError) as exc:  # a name too long for the file system, ...
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ParameterError(
+            f"{kind} {shown} is neither a built-in {kind} set nor a usable file path ({reason})"
+        ) from None
     names = builtin_names(kind)
     if text in names:
         folder = resources.files("enginemount.params") / "data" / _FOLDERS[kind]
         return Path(str(folder / f"{text}.toml")), f"built-in {text}"
-    if path.suffix == ".toml" or "/" in text or path.exists():
-        reason = "is a directory" if path.is_dir() else "does not exist"
-        raise ParameterError(f"{kind} file {text!r} {reason}")
+    if path is None:
+        raise ParameterError(
+            f"{kind} {shown} is neither a built-in {kind} set nor a file path (it holds a NUL character)"
+        )
+    if path.suffix == ".toml" or "/" in text or exists:
+        reason = "is a directory" if is_dir else ("is not a regular file" if exists else "does not exist")
+        raise ParameterError(f"{kind} file {shown} {reason}")
     raise ParameterError(
-        f"{kind} {text!r} is neither a file nor a built-in {kind} set; built-in {kind} sets: {', '.join(names)}"
+        f"{kind} {shown} is neither a file nor a built-in {kind} set; built-in {kind} sets: {', '.join(names)}"
     )
+
+
+def _decode(data: bytes, origin: str) -> str:
+    """The text of a parameter file; a ParameterError saying where it is not UTF-8."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data[: exc.start].count(b"\n") + 1
+        raise ParameterError(
+            f"not UTF-8 text: byte {data[exc.start : exc.start + 1]!r} at line {line} (byte {exc.start}) "
+            "cannot be read; save the file as UTF-8",
+            source=origin,
+        ) from None
 
 
 def _read_toml(path: Path, origin: str) -> dict[str, Any]:
     try:
-        with path.open("rb") as handle:
-            return tomllib.load(handle)
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
+        data = path.read_bytes()
     except OSError as exc:
         raise ParameterError(f"cannot read the file: {exc.strerror}", source=origin) from None
+    try:
+        return tomllib.loads(_decode(data, origin))
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"not valid TOML: {exc}", source=origin) from None
 
 
 def read_toml_text(path: str | Path, what: str) -> tuple[dict[str, Any], str, str]:
@@ -197,9 +230,12 @@ def read_toml_text(path: str | Path, what: str) -> tuple[dict[str, Any], str, st
     source = Path(path)
     origin = str(source)
     try:
-        text = source.read_text()
+        data = source.read_bytes()
     except OSError as exc:
         raise ParameterError(f"cannot read the {what}: {exc.strerror}", source=origin) from None
+    except ValueError as exc:  # a path holding a NUL character
+        raise ParameterError(f"cannot read the {what}: {exc}", source=origin) from None
+    text = _decode(data, origin)
     try:
         return tomllib.loads(text), text, origin
     except tomllib.TOMLDecodeError as exc:

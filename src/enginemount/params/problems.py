@@ -51,10 +51,18 @@ class _Collector:
             raise ParameterError(self.problems, source=self.origin)
 
 
+#: Longest value an error message quotes in full; a longer one is cut, with its length.
+_SHOWN_LENGTH = 80
+
+
 def _show(value: Any) -> str:
     if isinstance(value, float) and math.isnan(value):
         return "nan"
-    return json.dumps(value) if isinstance(value, (str, bool)) or value is None else repr(value)
+    text = json.dumps(value) if isinstance(value, (str, bool)) or value is None else repr(value)
+    if len(text) <= _SHOWN_LENGTH:
+        return text
+    size = f"{len(value)} characters" if isinstance(value, str) else f"{len(text)} characters written out"
+    return f"{text[: _SHOWN_LENGTH - 20]}...{text[-8:]} ({size})"
 
 
 def _join(prefix: str, loc: tuple[Any, ...]) -> str:
