@@ -90,6 +90,7 @@ from enginemount.analyses.tuning.rig import (
 )
 from enginemount.analyses.tuning.stages import DECOUPLING_MARGIN, _decoupling_stage, _track_stage, _Tuner
 from enginemount.errors import InputError
+from enginemount.params.loading import ParameterSet
 from enginemount.solvers.periodic import SteadyStateSettings
 
 #: The public names, defined here or in the modules of the parts.
@@ -149,7 +150,7 @@ def _check_targets(
 
 
 def tune_mount(
-    base: str | Path,
+    base: str | Path | ParameterSet,
     *,
     peak_frequency: float,
     design_amplitude: float,
@@ -172,7 +173,8 @@ def tune_mount(
     Parameters
     ----------
     base
-        Built-in mount name or mount file to start from (lumped or geometry route).
+        Built-in mount name or mount file to start from (lumped or geometry route), or the
+        loaded mount set.
     peak_frequency
         Target frequency [Hz] of the largest loss angle at ``design_amplitude``.
     design_amplitude

@@ -9,12 +9,12 @@ import numpy as np
 
 from enginemount import __version__
 from enginemount.analyses.identification.result import IdentificationResult
-from enginemount.params.loading import iter_leaves, load_mount
+from enginemount.params.loading import ParameterSet, iter_leaves, load_mount
 from enginemount.params.schema import MountFile
 
 
 def identified_table(
-    base: str | Path,
+    base: str | Path | ParameterSet,
     result: IdentificationResult,
     *,
     data: str,
@@ -26,7 +26,8 @@ def identified_table(
     Parameters
     ----------
     base
-        The base mount's built-in name or file (its sources are copied for the values kept).
+        The base mount's built-in name or file, or the loaded set (its sources are copied for
+        the values kept).
     result
         The fit.
     data
@@ -36,7 +37,7 @@ def identified_table(
     name
         The mount's name.
     """
-    loaded = load_mount(base)
+    loaded = base if isinstance(base, ParameterSet) else load_mount(base)
     model = loaded.model
     assert isinstance(model, MountFile)
     hydraulic: dict[str, Any] = {}

@@ -137,25 +137,37 @@ def _raw_hydraulic(
     if origin in seen:
         return {}, None
     with path.open("rb") as handle:
-        raw = _strip_sources(tomllib.load(handle), "", {})
+        return _hydraulic_of(tomllib.load(handle), (*seen, origin))
+
+
+def _hydraulic_of(file_table: dict[str, Any], seen: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """:func:`_raw_hydraulic` of a mount file's parsed table (``seen``: the files followed so far)."""
+    raw = _strip_sources(file_table, "", {})
     table = dict(raw.get("hydraulic", {}))
     if "geometry" in table:
         return table, dict(table["geometry"])
     if "base" in table:
-        _, geometry = _raw_hydraulic(str(table["base"]), (*seen, origin))
+        _, geometry = _raw_hydraulic(str(table["base"]), seen)
         if geometry is not None and not any(k in table for k in DERIVED_FROM_GEOMETRY):
             return table, geometry
     return table, None
 
 
-def load_base(base: str | Path) -> MountBase:
-    """Load a base mount (built-in name or file) with its route, geometry and sources."""
-    loaded: ParameterSet = load_mount(base)
+def load_base(base: str | Path | ParameterSet) -> MountBase:
+    """Load a base mount (built-in name or file, or a loaded mount set) with its route, geometry
+    and sources."""
+    if isinstance(base, ParameterSet):
+        loaded = base
+        geometry = None if base.table is None else _hydraulic_of(base.table, (base.origin,))[1]
+        stem = base.origin.removeprefix("built-in ") if base.origin.startswith("built-in ") else Path(base.origin).stem
+    else:
+        loaded = load_mount(base)
+        _, geometry = _raw_hydraulic(base)
+        stem = Path(str(base)).stem
     model = loaded.model
     parameters: HydraulicMountParameters = model.hydraulic  # type: ignore[attr-defined]
-    _, geometry = _raw_hydraulic(base)
     sources = {k[len("hydraulic.") :]: v for k, v in loaded.sources.items() if k.startswith("hydraulic.")}
-    name = getattr(model, "name", "") or Path(str(base)).stem
+    name = getattr(model, "name", "") or stem
     if geometry is not None:
         values = HydraulicGeometry.model_validate(geometry).model_dump()
         return MountBase(loaded.origin, name, "geometry", parameters, values, sources)
