@@ -33,6 +33,11 @@ class InputError(EngineMountError, ValueError):
     """A command-line or API argument is out of range or malformed."""
 
 
+class OutputError(EngineMountError):
+    """An output could not be written (folder not writable, disk full, ...); the message names
+    the file and the system's reason. Nothing half-written is left in its place."""
+
+
 class SolverError(EngineMountError, RuntimeError):
     """The time integrator or the steady-state search failed at a point."""
 

@@ -28,13 +28,23 @@ def fail(message: str) -> None:
 
 
 def guard(function: Callable[..., Any]) -> Callable[..., Any]:
-    """Turn this package's errors into a message and exit status 2."""
+    """Turn this package's errors into a message and exit status 2.
+
+    An OSError that escapes a command (a file it reads or writes; the writers in
+    :mod:`enginemount.results` turn theirs into an OutputError naming the file) also ends
+    with the file's name, the system's reason and exit status 2, not a traceback.
+    """
 
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         try:
             return function(*args, **kwargs)
         except EngineMountError as exc:
             fail(str(exc))
+        except OSError as exc:  # a file the command reads or writes: say which and why, no traceback
+            from enginemount.results.io import shown_path
+
+            where = f"{shown_path(exc.filename)}: " if exc.filename else ""
+            fail(f"{where}{exc.strerror or exc}")
 
     wrapper.__name__ = function.__name__
     wrapper.__doc__ = function.__doc__

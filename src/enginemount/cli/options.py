@@ -14,7 +14,7 @@ from typing import Any
 
 import click
 
-from enginemount.components import mount_types as registry
+import enginemount as em
 from enginemount.errors import InputError
 from enginemount.units import to_si
 
@@ -51,7 +51,7 @@ def mount_type_option() -> Decorator:
     """``--mounts TYPE``: one registered mount type for every mount (default: each mount's own)."""
     return click.option(
         "--mounts",
-        type=click.Choice(list(registry.names())),
+        type=click.Choice(list(em.mount_types())),
         default=None,
         help="Mount type for every mount (default: each mount's own).",
     )
@@ -175,8 +175,6 @@ def check_rtol(rtol: float) -> None:
 
 def steady_state_settings(tolerance: float, rtol: float, max_periods: int | None = None, **extra: Any) -> Any:
     """The steady-state settings that --tolerance, --rtol (and --max-periods) give, checked first."""
-    from enginemount.solvers.periodic import SteadyStateSettings
-
     if not (0 < tolerance < 0.1):
         raise InputError(f"--tolerance = {tolerance!r}: must be in (0, 0.1)")
     check_rtol(rtol)
@@ -184,19 +182,17 @@ def steady_state_settings(tolerance: float, rtol: float, max_periods: int | None
         if max_periods < 3:
             raise InputError(f"--max-periods = {max_periods}: must be >= 3")
         extra["max_periods"] = max_periods
-    return SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, **extra)
+    return em.SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, **extra)
 
 
 def sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
     """The sweep settings of --tolerance, --rtol and --max-periods, checked."""
-    from enginemount.analyses.frequency_response import SAMPLES_PER_PERIOD, SweepSettings
-
-    return SweepSettings(steady_state_settings(tolerance, rtol, max_periods, samples_per_period=SAMPLES_PER_PERIOD))
+    return em.SweepSettings(steady_state_settings(tolerance, rtol, max_periods))
 
 
 def mount_type_list(text: str) -> list[str]:
     """The mount types of a sweep's ``--mounts`` (registered types, comma-separated, each once)."""
-    names = registry.names()
+    names = em.mount_types()
     types = [t.strip() for t in text.split(",") if t.strip()]
     for kind in types:
         if kind not in names:
@@ -247,14 +243,25 @@ def check_outputs(outputs: Mapping[str, str | None]) -> None:
 
 
 def output_folder(out: str) -> Any:
-    """The folder ``--out`` names, created if missing (its parent must exist)."""
+    """The folder ``out`` names, created if missing (its parent must exist)."""
     from pathlib import Path
 
+    from enginemount.results.io import probe_folder, shown_path
+
+    if not out.strip():
+        raise InputError(f"--out = {out!r}: empty; give a folder")
+    if "\x00" in out:
+        raise InputError(f"--out = {shown_path(out)}: a folder name cannot hold a NUL character")
     folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise InputError(f"--out = {out!r}: exists and is not a folder")
-    parent = folder.parent if str(folder.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--out = {out!r}: folder {str(parent)!r} does not exist")
-    folder.mkdir(exist_ok=True)
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise InputError(f"--out = {shown_path(out)}: exists and is not a folder")
+        parent = folder.parent if str(folder.parent) else Path(".")
+        if not parent.is_dir():
+            reason = "is not a folder" if parent.exists() else "does not exist"
+            raise InputError(f"--out = {shown_path(out)}: folder {shown_path(parent)} {reason}")
+        folder.mkdir(exist_ok=True)
+    except OSError as exc:  # not writable, a name too long for the file system, ...
+        raise InputError(f"--out = {shown_path(out)}: cannot make the folder ({exc.strerror or exc})") from None
+    probe_folder(folder, f"--out = {shown_path(out)}")
     return folder

@@ -15,27 +15,74 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
-from enginemount.errors import InputError
+from enginemount.errors import InputError, OutputError
+
+
+def shown_path(path: str | Path, limit: int = 100) -> str:
+    """``repr`` of a path for a message, cut to about ``limit`` characters."""
+    text = repr(str(path))
+    return text if len(text) <= limit else f"{text[: limit - 20]}...{text[-12:]} ({len(str(path))} characters)"
 
 
 def check_writable(path: str | Path, what: str) -> Path:
     """Fail early, before any computation, if ``path`` cannot be written."""
+    text = str(path)
+    if not text.strip():
+        raise InputError(f"{what} = {text!r}: empty; give a file name")
+    if "\x00" in text:
+        raise InputError(f"{what} = {shown_path(path)}: a file name cannot hold a NUL character")
     target = Path(path)
     folder = target.parent if str(target.parent) else Path(".")
-    if target.is_dir():
-        raise InputError(f"{what} = {str(path)!r}: is a directory; give a file name")
-    if not folder.is_dir():
-        raise InputError(f"{what} = {str(path)!r}: folder {str(folder)!r} does not exist")
+    try:
+        if target.is_dir():
+            raise InputError(f"{what} = {shown_path(path)}: is a directory; give a file name")
+        if target.exists() and not target.is_file():
+            raise InputError(f"{what} = {shown_path(path)}: exists and is not a regular file")
+        if not folder.is_dir():
+            reason = "is not a folder" if folder.exists() else "does not exist"
+            raise InputError(f"{what} = {shown_path(path)}: folder {shown_path(folder)} {reason}")
+        if len(target.name.encode()) > _name_max(folder):
+            raise InputError(f"{what} = {shown_path(path)}: the file name is too long for the file system")
+    except OSError as exc:
+        raise InputError(f"{what} = {shown_path(path)}: cannot be written ({exc.strerror or exc})") from None
     if not os.access(folder, os.W_OK):
-        raise InputError(f"{what} = {str(path)!r}: folder {str(folder)!r} is not writable")
+        raise InputError(f"{what} = {shown_path(path)}: folder {shown_path(folder)} is not writable")
+    probe_folder(folder, f"{what} = {shown_path(path)}")
     return target
+
+
+def probe_folder(folder: Path, what: str) -> None:
+    """Create and remove a file in ``folder``: an InputError starting with ``what`` if that fails
+    (a read-only file system, /proc, ...; ``os.access`` says yes to root for any folder)."""
+    try:
+        handle, name = tempfile.mkstemp(prefix=".enginemount-probe.", dir=folder)
+    except OSError as exc:
+        raise InputError(f"{what}: cannot write in folder {shown_path(folder)} ({exc.strerror or exc})") from None
+    os.close(handle)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+
+
+def _name_max(folder: Path) -> int:
+    try:
+        return os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
 
 
 @contextlib.contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
-    """Yield a temporary path beside ``path``; on success rename it onto ``path``."""
+    """Yield a temporary path beside ``path``; on success rename it onto ``path``.
+
+    An OSError while the file is made or written (folder not writable, disk full, ...) is an
+    :class:`~enginemount.errors.OutputError` naming ``path``; the temporary file is removed and
+    ``path`` is left as it was.
+    """
     target = Path(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent)
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{target.name[:200]}.", suffix=".part", dir=target.parent)
+    except OSError as exc:
+        raise OutputError(f"cannot write {shown_path(target)}: {exc.strerror or exc}") from None
     os.close(handle)
     temp_path = Path(temporary)
     umask = os.umask(0)
@@ -44,9 +91,11 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
         yield temp_path
         os.chmod(temp_path, 0o666 & ~umask)  # mkstemp makes 0600; give the file normal permissions
         os.replace(temp_path, target)
+    except OSError as exc:
+        raise OutputError(f"cannot write {shown_path(target)}: {exc.strerror or exc}") from None
     finally:
-        if temp_path.exists():
-            temp_path.unlink()
+        with contextlib.suppress(OSError):
+            temp_path.unlink(missing_ok=True)
 
 
 def write_csv(path: str | Path, columns: Sequence[str], rows: Sequence[dict[str, Any]]) -> Path:

@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from enginemount import __version__
-from enginemount.errors import InputError
+from enginemount.errors import InputError, OutputError
 
 FILE_NAME = "points.jsonl"
 #: Differences a refused resume lists before "and N more".
@@ -86,20 +86,33 @@ class PointStore:
 
     def __init__(self, folder: str | Path, config: dict[str, Any], resume: bool) -> None:
         self.folder = Path(folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
         self.path = self.folder / FILE_NAME
         self.config = json.loads(json.dumps({**config, "enginemount_version": __version__}))
         self._lock = threading.Lock()
         self.records: dict[tuple[Any, ...], dict[str, Any]] = {}
-        if resume and self.path.exists():
-            self._load()
-        else:
-            if resume:
-                raise InputError(f"--resume: {self.path} does not exist; nothing to resume (run without --resume)")
-            with self.path.open("w") as handle:
-                handle.write(json.dumps({"config": self.config}) + "\n")
-                handle.flush()
-                os.fsync(handle.fileno())
+        with self._writing():
+            self.folder.mkdir(parents=True, exist_ok=True)
+            if resume and self.path.exists():
+                self._load()
+            else:
+                if resume:
+                    raise InputError(f"--resume: {self.path} does not exist; nothing to resume (run without --resume)")
+                with self.path.open("w") as handle:
+                    handle.write(json.dumps({"config": self.config}) + "\n")
+                    handle.flush()
+                    os.fsync(handle.fileno())
+
+    @contextlib.contextmanager
+    def _writing(self) -> Iterator[None]:
+        """An OSError (folder not writable, disk full) as an OutputError naming the store's file;
+        the points stored before it stay, and ``--resume`` continues from them."""
+        try:
+            yield
+        except OSError as exc:
+            raise OutputError(
+                f"cannot write the sweep's points to {self.path}: {exc.strerror or exc}; the points stored before "
+                "are kept (free the space, then rerun with --resume to continue)"
+            ) from None
 
     def _load(self) -> None:
         with self.path.open() as handle:
@@ -128,8 +141,12 @@ class PointStore:
             valid.append(line)
         # rewrite without the damaged tail so later appends start on a clean line
         temporary = self.path.with_suffix(".jsonl.part")
-        temporary.write_text("\n".join(valid) + "\n")
-        os.replace(temporary, self.path)
+        try:
+            temporary.write_text("\n".join(valid) + "\n")
+            os.replace(temporary, self.path)
+        finally:
+            with contextlib.suppress(OSError):
+                temporary.unlink(missing_ok=True)
 
     def __contains__(self, key: tuple[Any, ...]) -> bool:
         return tuple(key) in self.records
@@ -138,9 +155,9 @@ class PointStore:
         """Store a finished point (thread-safe) and flush it to disk."""
         record = {"key": list(key), **record}
         line = json.dumps(record)
-        with self._lock:
-            self.records[tuple(key)] = json.loads(line)
+        with self._lock, self._writing():
             with self.path.open("a") as handle:
                 handle.write(line + "\n")
                 handle.flush()
                 os.fsync(handle.fileno())
+            self.records[tuple(key)] = json.loads(line)
