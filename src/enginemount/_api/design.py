@@ -49,6 +49,27 @@ def _mount_set(base: MountLike, argument: str = "base") -> ParameterSet:
     raise InputError(f"{argument} = {type(base).__name__}: give what load_mount returns, a built-in name or a path")
 
 
+def _number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _check_targets(
+    peak_frequency: float, design_amplitude: float, peak_loss_angle: float | None, decouple_below: float | None
+) -> None:
+    """The tuning targets checked, each error naming its argument (SI: Hz, m, deg)."""
+    if not (_number(peak_frequency) and 1.0 < peak_frequency < 50.0):
+        raise InputError(f"peak_frequency = {peak_frequency!r} Hz: must lie inside 1 to 50 Hz")
+    if not (_number(design_amplitude) and 0 < design_amplitude <= 0.05):
+        raise InputError(f"design_amplitude = {design_amplitude!r} m: must be > 0 and at most 0.05 m (50 mm)")
+    if peak_loss_angle is not None and not (_number(peak_loss_angle) and 0 < peak_loss_angle < 90):
+        raise InputError(f"peak_loss_angle = {peak_loss_angle!r} deg: must be in (0, 90) deg or None")
+    if decouple_below is not None and not (_number(decouple_below) and 0 < decouple_below < design_amplitude):
+        raise InputError(
+            f"decouple_below = {decouple_below!r} m: must be > 0 and smaller than design_amplitude "
+            f"({design_amplitude:g} m), or None"
+        )
+
+
 def _repr_list(values: Sequence[str] | None) -> str:
     return "None" if values is None else repr(list(values))
 
@@ -196,6 +217,7 @@ def tune_mount(
     """
     from enginemount.analyses import mount_tuning
 
+    _check_targets(peak_frequency, design_amplitude, peak_loss_angle, decouple_below)
     loaded = _mount_set(base)
     names = None if adjust is None else list(adjust)
     if isinstance(bounds, Mapping) and OTHER_PARAMETERS in bounds:

@@ -7,6 +7,7 @@ from typing import Any
 
 import click
 
+import enginemount as em
 from enginemount.cli.main import guard, main
 from enginemount.cli.options import (
     check_outputs,
@@ -101,13 +102,7 @@ def fit_mount_command(
     """
     from pathlib import Path
 
-    from enginemount.analyses import mount_identification as identification
-    from enginemount.params import loading
-    from enginemount.results.io import write_csv
-
     names = None if fit_names is None else [n.strip() for n in fit_names.split(",") if n.strip()]
-    if names is not None:
-        identification.check_fit_names(names)
     loss_uncertainty = math.radians(quantity(loss_angle_uncertainty, "deg", "--loss-angle-uncertainty"))
     if not (math.isfinite(stiffness_uncertainty) and 0 < stiffness_uncertainty < 1):
         raise InputError(f"--stiffness-uncertainty = {stiffness_uncertainty!r}: must be in (0, 1) (0.02 = 2 %)")
@@ -120,22 +115,20 @@ def fit_mount_command(
     settings = steady_state_settings(tolerance, rtol)
     check_workers(workers)
     check_outputs({"--out": out, "--residuals-csv": residuals_csv})
-    data = identification.read_measurements(data_path)
-    identification.check_fit_names(names, data)
-    parameters = loading.load_mount(base)
-    _, hydraulic = loading.mount_of(parameters, None)
-    for line in data.skipped:
-        click.echo(f"warning: left out {line}", err=True)
     talk = show_progress(quiet)
 
     def progress(runs: int, cost: float) -> None:
         click.echo(f"fit-mount: {runs} rig runs, cost {cost:.4g}", err=True)
 
-    result = identification.fit_mount(
-        hydraulic, data, names, stiffness_uncertainty=stiffness_uncertainty, loss_angle_uncertainty=loss_uncertainty,
+    def warn(line: str) -> None:
+        click.echo(f"warning: left out {line}", err=True)
+
+    fit = em.fit_mount(
+        data_path, base, names, stiffness_uncertainty=stiffness_uncertainty, loss_angle_uncertainty=loss_uncertainty,
         bound_factor=bound_factor, settings=settings, workers=workers, max_iterations=max_iterations,
-        progress=progress if talk else None,
+        progress=progress if talk else None, warn=warn,
     )  # fmt: skip
+    result, data, parameters = fit.result, fit.result.data, fit.base
 
     status = "converged" if result.success else "NOT converged"
     click.echo(
@@ -157,11 +150,10 @@ def fit_mount_command(
         data_path, base, result.fitted, out, name, stiffness_uncertainty, loss_angle_uncertainty, bound_factor,
         tolerance, rtol,
     )  # fmt: skip
-    table = identification.identified_table(base, result, data=data_path, command=command, name=name or Path(out).stem)
     if residuals_csv is not None:
-        write_csv(residuals_csv, list(identification.RESIDUAL_COLUMNS), result.rows())
+        fit.to_csv(residuals_csv)
         click.echo(f"wrote {residuals_csv}")
-    identification.write_identified(table, out)
+    fit.write(out, name=name or Path(out).stem, command=command)
     click.echo(f"wrote {out}")
 
 

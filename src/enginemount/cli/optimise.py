@@ -9,6 +9,7 @@ from pathlib import Path
 
 import click
 
+import enginemount as em
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
 from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
 from enginemount.cli.progress import progress_runner
@@ -40,28 +41,23 @@ def optimise_command(
     set. If no trial meets every constraint, best.toml is the least-violating design and is
     reported NOT feasible. Exit status 3 if some trials failed (all outputs still written).
     """
-    from enginemount.report.study import write_study_report
-    from enginemount.studies.optimise import check_output, load_optimisation_study, optimise
-    from enginemount.studies.runner import cluster_client
-
     check_cluster(scheduler, workers)
     if not Path(spec).is_file():
         raise InputError(f"SPEC = {spec!r}: no such study file")
-    study, optimisation = load_optimisation_study(spec)
-    check_output(out, resume)
     words = ["enginemount", "optimise", spec, "--out", out]
     words += ["--scheduler", scheduler] if scheduler is not None else []
     words += ["--workers", str(workers)] if workers is not None else []
     command = " ".join(shlex.quote(w) for w in words + (["--resume"] if resume else []))
-    with cluster_client(scheduler, workers) as client, progress_runner("trials", quiet) as progress:
-        result = optimise(study, optimisation, out, client, resume=resume, command=command, progress=progress)
-    if not no_report:
-        write_study_report(out)
+    with progress_runner("trials", quiet) as progress:
+        result = em.optimise(
+            spec, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress,
+            report=not no_report, command=command,
+        )  # fmt: skip
     best = result.record["best"]
     if not quiet:
         click.echo(
             f"{result.computed} trial(s) computed, {result.reused} read back from {out}, {len(result.failed)} failed, "
-            f"in {result.seconds:.1f} s ({result.record['sampler_class']}, seed {optimisation.seed})"
+            f"in {result.seconds:.1f} s ({result.record['sampler_class']}, seed {result.seed})"
         )
         if best:
             objectives = ", ".join(f"{k} = {v:.6g}" for k, v in best["objectives"].items() if v is not None)

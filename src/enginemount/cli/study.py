@@ -14,6 +14,7 @@ from pathlib import Path
 
 import click
 
+import enginemount as em
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
 from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
 from enginemount.cli.progress import progress_runner
@@ -44,19 +45,13 @@ def study_run_command(
     A design that fails is recorded with its message (DIR/failures.csv) and the others go on;
     the exit status is then 3.
     """
-    from enginemount.studies.runner import check_output, run_study
-    from enginemount.studies.spec import load_study
-
     check_cluster(scheduler, workers)
     if not Path(spec).is_file():
         raise InputError(f"SPEC = {spec!r}: no such study file")
-    study = load_study(spec)
-    check_output(study, out, resume)
     with progress_runner("designs", quiet) as progress:
-        summary = run_study(study, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
-    from enginemount.report.study import write_study_report
-
-    write_study_report(out)
+        result = em.run_study(spec, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
+    summary = result.summary
+    assert summary is not None  # a run's result has its summary
     if not quiet:
         click.echo(
             f"{summary.computed} design(s) computed, {summary.skipped} already done, {summary.failed} failed "
@@ -78,9 +73,8 @@ def study_run_command(
 def study_schema_command(out: str | None) -> None:
     """JSON Schema of the study file (for editors)."""
     from enginemount.results.io import atomic_path, check_writable
-    from enginemount.studies.spec import json_schema
 
-    text = json.dumps(json_schema(), indent=2)
+    text = json.dumps(em.study_schema(), indent=2)
     if out is None:
         click.echo(text)
         return

@@ -7,17 +7,17 @@ Registered on the ``study`` group of :mod:`enginemount.cli.study`.
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import click
 
+import enginemount as em
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard
 from enginemount.cli.options import quiet_option
 from enginemount.cli.study import study_group
 
 if TYPE_CHECKING:
-    from enginemount.studies.sensitivity import SensitivityResult
+    from enginemount import Sensitivity
 
 
 @study_group.command("sensitivity")
@@ -47,17 +47,15 @@ def study_sensitivity_command(
     (--method rbd-fast) gives first-order indices from a latin-hypercube or sobol sample. Writes
     DIR/sensitivity.csv, the bar chart DIR/sensitivity.png and DIR/report.html.
     """
-    from enginemount.report.study import write_study_report
-    from enginemount.studies.sensitivity import IncompleteStudyError, analyse_study, write_outputs
-
     try:
-        result = analyse_study(directory, method, metrics or None, seed=seed)
-    except IncompleteStudyError as exc:
+        found = em.study_sensitivity(directory, method, metrics or None, seed=seed, report=False)
+    except em.IncompleteStudyError as exc:
         if exc.failed:
             click.echo(f"error: {exc}", err=True)
             sys.exit(EXIT_POINTS_FAILED)
         raise
-    table, chart = write_outputs(result, directory)
+    table, chart = found.written
+    result = found.result
     if result.left_out:
         click.echo(
             f"warning: {len(result.left_out)} design(s) left out (failed or not computed, "
@@ -68,15 +66,15 @@ def study_sensitivity_command(
     for note in result.notes:
         click.echo(f"note: {note}", err=True)
     if not quiet:
-        _print_table(result)
+        _print_table(found)
         click.echo(f"written: {table}, {chart}")
     if not no_report:
-        path = write_study_report(directory)
+        path = em.study_report(directory)
         if not quiet:
             click.echo(f"report: {path}")
 
 
-def _print_table(result: SensitivityResult) -> None:
+def _print_table(result: Sensitivity) -> None:
     from rich.console import Console
     from rich.table import Table
 
@@ -85,7 +83,7 @@ def _print_table(result: SensitivityResult) -> None:
         "morris": "Morris screening (mu* per unit of each variable's range)",
         "rbd-fast": "RBD-FAST first-order indices (95 % confidence half-widths)",
     }
-    table = Table(title=f"{titles[result.method]}, {result.designs} designs")
+    table = Table(title=f"{titles[result.method]}, {result.result.designs} designs")
     table.add_column("metric")
     table.add_column("variable")
     for column in result.columns:
@@ -101,6 +99,4 @@ def _print_table(result: SensitivityResult) -> None:
 def study_report_command(directory: str) -> None:
     """Write DIR/report.html: the design table, variables against metrics, and the sensitivity bars
     and the optimisation (Pareto front) where DIR has them; self-contained (images embedded)."""
-    from enginemount.report.study import write_study_report
-
-    click.echo(f"report: {write_study_report(Path(directory))}")
+    click.echo(f"report: {em.study_report(directory)}")

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import click
 
+import enginemount as em
 from enginemount.cli.main import guard, main
 from enginemount.cli.options import check_outputs, check_workers, quantity, quiet_option, workers_option
 from enginemount.errors import InputError
@@ -29,9 +30,8 @@ def _bounds(
     pair = _factor_pair(common, "--bounds") if common is not None else None
     if not per_name:
         return pair
-    from enginemount.analyses.mount_tuning import DEFAULT_BOUNDS
-
-    out: dict[str, tuple[float, float]] = {"*": pair or DEFAULT_BOUNDS}
+    # "*": the other adjusted parameters' bounds (--bounds; without it, the default factors)
+    out: dict[str, tuple[float, float]] = {} if pair is None else {"*": pair}
     for item in per_name:
         if "=" not in item:
             raise InputError(f"--bound = {item!r}: give NAME=LOW,HIGH (factors on the base value)")
@@ -143,8 +143,6 @@ def tune_mount_command(
     do not allow is reported NOT reached; the file is still written and the exit status is 0
     (2 only for bad input, with no file written).
     """
-    from enginemount.analyses.mount_tuning import tune_mount, tuned_table, write_tuned
-
     frequency = quantity(peak_frequency, "Hz", "--peak-frequency")
     amplitude = quantity(design_amplitude, "m", "--design-amplitude")
     angle = None if peak_loss_angle is None else quantity(peak_loss_angle, "deg", "--peak-loss-angle")
@@ -165,23 +163,17 @@ def tune_mount_command(
     names = None if adjust is None else [a.strip() for a in adjust.split(",")]
     bounds = _bounds(common_bounds, per_name_bounds)
     if isinstance(bounds, dict):
-        common = bounds.pop("*")
-        from enginemount.analyses.mount_tuning import default_parameters, load_base
-
-        chosen = names or list(
-            default_parameters(load_base(base).route, peak_loss_angle=angle is not None, decouple=below is not None)
-        )
-        unknown = [k for k in bounds if k not in chosen]
+        chosen = names or list(em.tuning_parameters(base, peak_loss_angle=angle, decouple_below=below))
+        unknown = [k for k in bounds if k != "*" and k not in chosen]
         if unknown:
             raise InputError(f"--bound {unknown[0]}: not an adjusted parameter; adjusted: {', '.join(chosen)}")
-        bounds = {n: bounds.get(n, common) for n in chosen}
     check_outputs({"--out": out})
 
     def progress(text: str, evaluations: int) -> None:
         if not quiet:
             click.echo(f"[{evaluations:4d} rig points] {text}", err=True)
 
-    result = tune_mount(
+    tuning = em.tune_mount(
         base,
         peak_frequency=frequency,
         design_amplitude=amplitude,
@@ -197,6 +189,7 @@ def tune_mount_command(
         workers=workers,
         progress=progress,
     )
+    result = tuning.result
     click.echo(f"tuned {result.base.origin} ({result.base.route} route): {result.message}")
     click.echo(f"{'target':<34} {'wanted':>12} {'reached':>12}  met")
     peak = result.peak
@@ -256,9 +249,7 @@ def tune_mount_command(
             f"{x:8.4g}  {low:g}-{high:g}{' AT BOUND' if x <= low * (1 + 1e-9) or x >= high * (1 - 1e-9) else ''}"
         )
     click.echo(f"rig points: {result.evaluations}")
-    command = _command_text(click.get_current_context())
-    table = tuned_table(result, name=name or Path(out).stem, command=command)
-    write_tuned(table, out)
+    tuning.write(out, name=name or Path(out).stem, command=_command_text(click.get_current_context()))
     click.echo(f"wrote {out}")
 
 
