@@ -135,3 +135,26 @@ def test_a_hydraulic_base_that_is_no_usable_path_is_a_parameter_error(base: str)
 def test_a_set_name_that_is_no_usable_path_is_a_parameter_error(name: str) -> None:
     with pytest.raises(ParameterError, match="vehicle"):
         loading.load_vehicle(name)
+
+
+def test_a_file_that_is_not_utf8_is_a_parameter_error(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('name = "caf\u00e9"\n'.encode("latin-1"))
+    with pytest.raises(ParameterError, match=r"not UTF-8 text: byte b'\\xe9' at line 1"):
+        loading.load_vehicle(path)
+    with pytest.raises(ParameterError, match="not UTF-8 text"):
+        loading.read_toml_text(path, "study file")
+
+
+@pytest.mark.parametrize("text", ["(", "5 mm / 0", "2 ** 100000 m", "5 " + "(" * 300 + "m", "1j m", "x" * 201])
+def test_quantity_texts_that_broke_the_parser_are_input_errors(text: str) -> None:
+    with pytest.raises(InputError, match=r"^field = "):
+        to_si(text, "m", what="field")
+
+
+def test_a_long_value_is_cut_in_the_message() -> None:
+    table = builtin_table("mount", "geometry-example")
+    table["name"] = ["x" * 10_000]
+    with pytest.raises(ParameterError) as caught:
+        loading.from_dict(table, "mount")
+    assert "name = " in str(caught.value) and len(str(caught.value)) < 500
