@@ -50,6 +50,13 @@ def builtin_sets(kind: Kind = "vehicle") -> list[str]:
     return loading.builtin_names(kind)
 
 
+def mount_types() -> tuple[str, ...]:
+    """Names of the registered mount types (``"hydraulic"``, ``"rubber"``, ``"viscoelastic"``, ...)."""
+    from enginemount.components import mount_types as registry
+
+    return tuple(registry.names())
+
+
 def schema(kind: Kind = "vehicle") -> dict[str, Any]:
     """JSON Schema of the parameter files of ``kind`` (``"vehicle"`` or ``"mount"``)."""
     if kind not in ("vehicle", "mount"):

@@ -173,15 +173,14 @@ def engine_sweep(
 
 
 def _rpm(speed: float) -> float:
-    """``speed`` [rad/s] in rpm: the shortest decimal whose rad/s is ``speed`` exactly, so a speed
-    given in rpm and converted (``rpm * pi / 30``) comes back as written."""
-    factor = math.pi / 30.0
+    """``speed`` [rad/s] in rpm: the shortest decimal whose rad/s (``rpm * pi / 30``) is ``speed``
+    exactly, so a speed given in rpm and converted so comes back as written."""
     if not math.isfinite(speed):
         return speed
-    exact = speed / factor
+    exact = speed * 30.0 / math.pi
     for digits in range(1, 18):
         candidate = float(f"{exact:.{digits}g}")
-        if candidate * factor == speed:
+        if candidate * math.pi / 30.0 == speed:
             return candidate
     return exact
 

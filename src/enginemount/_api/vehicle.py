@@ -164,13 +164,14 @@ def linearise(
     return linear if outputs is None else linear.select(outputs=list(outputs))
 
 
-def write_linear_model(linear: LinearModel, path: str | Path) -> Path:
-    """Write A, B, C, D and the state, input and output names with units to ``.npz`` or ``.mat``."""
+def write_linear_model(linear: LinearModel, path: str | Path, *, argument: str = "path") -> Path:
+    """Write A, B, C, D and the state, input and output names with units to ``.npz`` or ``.mat``
+    (atomically); an error for a path of another kind names it as ``argument``."""
     from enginemount.model.linear import check_linear_model_path
     from enginemount.model.linear import write_linear_model as write
 
-    check_linear_model_path(path, "path")
-    return write(linear, path, "path")
+    check_linear_model_path(path, argument)
+    return write(linear, path, argument)
 
 
 @dataclass(frozen=True)

@@ -30,22 +30,20 @@ def linearise_command(vehicle: str | None, mounts: str | None, out: str) -> None
     Outputs: the 13 DOFs, transmitted_force_z, then force_<mount>_<axis> (x, y, z) of each
     mount on the body.
     """
-    from enginemount.model.linear import check_linear_model_path, linearise, write_linear_model
-    from enginemount.model.vehicle import DOF_NAMES, build_model
-    from enginemount.params import loading
+    import enginemount as em
 
-    check_linear_model_path(out, "--out")
     try:
-        parameters = loading.load_vehicle(vehicle)
+        parameters = em.load_vehicle(vehicle)
     except (InputError, ParameterError) as exc:
         raise InputError(f"--vehicle = {vehicle!r}: {exc}") from None
-    model = build_model(parameters.model, mounts)  # type: ignore[arg-type]
-    linear = linearise(model)
+    linear = em.linearise(parameters, mount_type=mounts)
     forces = [name for name in linear.outputs if name.startswith("force_")]
-    linear = linear.select(outputs=[*DOF_NAMES, "transmitted_force_z", *forces])
-    target = write_linear_model(linear, out, "--out")
+    dofs = list(linear.states[:13])  # the 13 displacements come first (em.linearise)
+    linear = linear.select(outputs=[*dofs, "transmitted_force_z", *forces])
+    target = em.write_linear_model(linear, out, argument="--out")
+    types = sorted(set(em.build_model(parameters, mounts).mount_types))
     click.echo(
-        f"linearised {parameters.origin} ({', '.join(sorted(set(model.mount_types)))} mounts) about static "
+        f"linearised {parameters.origin} ({', '.join(types)} mounts) about static "
         f"equilibrium: {len(linear.states)} states, {len(linear.inputs)} inputs, {len(linear.outputs)} outputs"
     )
     click.echo(f"wrote {target}")

@@ -32,34 +32,15 @@ def metrics_command(vehicle: str | None, mounts: str | None, mode_bands: tuple[s
     linearised vehicle (peak_transmitted_force_z_n). With --mode-band, each banded mode's
     placement: inside or not, and its margin to the nearer band edge (negative outside).
     """
-    from enginemount.analyses.metrics import design_metrics, mode_placement
-    from enginemount.params import loading
+    import enginemount as em
 
     bands = _bands(mode_bands)
-    parameters = loading.load_vehicle(vehicle)
-    result = design_metrics(parameters.model, mounts)  # type: ignore[arg-type]
-    placement = mode_placement(result.engine_modes_hz, bands)
+    parameters = em.load_vehicle(vehicle)
+    found = em.metrics(parameters, mount_type=mounts, mode_bands=bands)
+    result, placement = found.design, found.placement
     tra = result.torque_roll_axis
     if as_json:
-        data = {
-            "vehicle": parameters.origin,
-            "metrics": result.scalars,
-            "engine_mode_dofs": list(result.engine_mode_dofs),
-            "engine_mode_shares": list(result.engine_mode_shares),
-            "torque_roll_axis": {
-                "direction": tra.direction.tolist(),
-                "roll_mode": tra.roll_mode,
-                "mode_axis": tra.mode_axis.tolist(),
-            },
-            "static_deflection_m": result.static_deflection_m,
-            "peak_transmitted_force_frequency_hz": result.peak_transmitted_force_frequency_hz,
-            "mode_placement": [
-                {"mode": p.mode, "frequency_hz": p.frequency_hz, "low_hz": p.low_hz, "high_hz": p.high_hz,
-                 "inside": p.inside, "margin_hz": p.margin_hz}
-                for p in placement
-            ],
-        }  # fmt: skip
-        click.echo(json.dumps(data, indent=2))
+        click.echo(json.dumps(found.to_dict(), indent=2))
         return
     click.echo(f"design metrics of {parameters.origin}")
     for k, (f, dof, share) in enumerate(

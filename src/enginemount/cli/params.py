@@ -19,11 +19,11 @@ from enginemount.errors import InputError
 @guard
 def params_command(vehicle: str | None, mount_file: str | None, as_json: bool) -> None:
     """Print the resolved parameter set with units and sources."""
-    from enginemount.params import loading
+    import enginemount as em
 
     if vehicle is not None and mount_file is not None:
         raise InputError("give --vehicle or --mount-file, not both")
-    parameters = loading.load_mount(mount_file) if mount_file is not None else loading.load_vehicle(vehicle)
+    parameters = em.load_mount(mount_file) if mount_file is not None else em.load_vehicle(vehicle)
     if as_json:
         click.echo(parameters.to_json())
         return
@@ -58,10 +58,10 @@ def _show_value(value: Any) -> str:
 @guard
 def schema_command(kind: str, out: str | None) -> None:
     """Write a JSON Schema of the parameter files, for editors."""
-    from enginemount.params.loading import json_schema
+    import enginemount as em
     from enginemount.results.io import atomic_path, check_writable
 
-    text = json.dumps(json_schema(kind), indent=2)  # type: ignore[arg-type]
+    text = json.dumps(em.schema(kind), indent=2)  # type: ignore[arg-type]
     if out is None:
         click.echo(text)
         return

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import json
-
 import click
 
 from enginemount.cli.main import guard, main, report_failures
@@ -16,7 +14,6 @@ from enginemount.cli.options import (
     workers_option,
 )
 from enginemount.cli.progress import progress_runner
-from enginemount.cli.sweeps import write_sweep
 from enginemount.errors import InputError
 
 
@@ -41,42 +38,24 @@ def reproduce_command(
     frequencies above which the engine motions agree within 10 % and 20 %, the forces per
     mount, and the force balance on the engine (findings.json has them all).
     """
-    from enginemount.analyses import modes as modal
-    from enginemount.analyses import reproduce
-    from enginemount.params import loading
-    from enginemount.report.html import render
-    from enginemount.results.io import atomic_path, save_figure, write_csv, write_netcdf
+    import enginemount as em
 
     if points < 4:
         raise InputError(f"--points = {points}: must be >= 4")
     check_workers(workers)
-    parameters = loading.load_vehicle(vehicle)
+    parameters = em.load_vehicle(vehicle)
     folder = output_folder(out)
     with progress_runner("road sweeps", quiet) as progress:
-        study = reproduce.run(parameters, folder, points=points, resume=resume, workers=workers, progress=progress)
-    figures = reproduce.figures(study)
-    report = render(study, figures)
-    written = write_sweep(study.sweep, folder, {k: v for k, v in figures.items() if k.startswith(("fig", "sweep"))})
-    written.append(str(write_netcdf(study.linear, folder / "sweep_linear.nc")))
-    for kind, data in study.time.items():
-        written.append(str(write_netcdf(data, folder / f"time_{kind}.nc")))
-    for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear", "ratios"):
-        written.append(str(save_figure(figures[name], folder / f"{name}.png")))
-    for kind, found in study.modes.items():
-        written.append(str(write_csv(folder / f"modes_{kind}.csv", list(modal.COLUMNS), [m.row() for m in found])))
-    with atomic_path(folder / "findings.json") as temporary:
-        temporary.write_text(json.dumps(reproduce.findings_record(study), indent=2))
-    written.append(str(folder / "findings.json"))
-    with atomic_path(folder / "report.html") as temporary:
-        temporary.write_text(report)
-    written.append(str(folder / "report.html"))
+        result = em.reproduce(
+            folder, vehicle=parameters, points=points, resume=resume, workers=workers, progress=progress
+        )
     if not quiet:
-        for path in written:
+        for path in result.written:
             click.echo(f"wrote {path}")
-        for finding in study.findings:
+        for finding in result.findings:
             verdict = "not decided" if finding.met is None else ("met" if finding.met else "NOT met")
             ratios = ", ".join(f"{k} {v:.3f}" for k, v in finding.ratios.items())
             click.echo(f"finding {finding.number}: {verdict}: {finding.statement} (R: {ratios})")
-        for line in reproduce.summary_lines(study):
+        for line in result.summary_lines():
             click.echo(line)
-    report_failures(study.sweep)
+    report_failures(result.sweep.data)

@@ -18,7 +18,7 @@ def road_input(
     """
     from pydantic import ValidationError
 
-    from enginemount.components import road
+    import enginemount as em
 
     try:
         if kind == "sine":
@@ -38,15 +38,15 @@ def road_input(
                 if len(items) != 4:
                     raise InputError(f"--road-phases = {phases!r}: give 4 phases (fl,fr,rl,rr)")
                 fields["phases"] = [quantity(in_unit(i, "deg"), "rad", "--road-phases") for i in items]
-            return road.SineRoad(**fields)
+            return em.SineRoad(**fields)
         if kind == "iso8608":
-            return road.Iso8608Road(
+            return em.Iso8608Road(
                 road_class=road_class.upper(),
                 vehicle_speed=quantity(vehicle_speed, "m/s", "--vehicle-speed"),
                 seed=seed,
             )
         if kind == "bump":
-            return road.BumpRoad(
+            return em.BumpRoad(
                 height=quantity(bump_height, "m", "--bump-height"),
                 length=quantity(bump_length, "m", "--bump-length"),
                 vehicle_speed=quantity(vehicle_speed, "m/s", "--vehicle-speed"),

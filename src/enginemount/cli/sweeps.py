@@ -33,29 +33,6 @@ from enginemount.cli.progress import progress_runner
 from enginemount.errors import InputError
 
 
-def write_sweep(result: Any, out: Path, figures: dict[str, Any]) -> list[str]:
-    """Write ``sweep.nc``, ``sweep.csv`` and each figure as ``<name>.png`` into ``out``; the paths."""
-    from enginemount.analyses.frequency_response import csv_rows
-    from enginemount.results.io import save_figure, write_csv, write_netcdf
-
-    written = [str(write_netcdf(result, out / "sweep.nc"))]
-    columns, rows = csv_rows(result)
-    written.append(str(write_csv(out / "sweep.csv", columns, rows)))
-    for name, figure in figures.items():
-        written.append(str(save_figure(figure, out / f"{name}.png")))
-    return written
-
-
-def run_config(kind: str, parameters: Any, types: list[str], method: str, settings: Any, **grid: Any) -> dict[str, Any]:
-    """What identifies a sweep in its point store (``--resume`` continues only the same run)."""
-    from enginemount.results.store import settings_record
-
-    return {
-        "sweep": kind, "parameters": parameters.to_json(), "mounts": types, **grid, "method": method,
-        "settings": settings_record(settings),
-    }  # fmt: skip
-
-
 @main.group("sweep")
 def sweep_group() -> None:
     """Steady-state frequency responses: against road frequency or engine speed."""
@@ -105,36 +82,31 @@ def sweep_road_command(
     road_phase: str, vehicle_speed: str, freq_min: str, freq_max: str,
 ) -> None:  # fmt: skip
     """Steady-state amplitude against road frequency (the paper's Figs. 5-10)."""
-    from enginemount.analyses.frequency_response import road_sweep
+    import enginemount as em
     from enginemount.cli.options import output_folder
-    from enginemount.params import loading
-    from enginemount.plots.sweep import road_figures
-    from enginemount.results.store import PointStore
 
     types = mount_type_list(mounts)
     frequencies = grid(freq_min, freq_max, points, spacing, "Hz", "--freq-min", "--freq-max")
     road_amplitude = quantity(amplitude, "m", "--amplitude")
     speed = quantity(vehicle_speed, "m/s", "--vehicle-speed") if road_phase == "wheelbase-delay" else None
     check_workers(workers)
-    parameters = loading.load_vehicle(vehicle)
+    parameters = em.load_vehicle(vehicle)
     folder = output_folder(out)
     settings = sweep_settings(tolerance, rtol, max_periods)
-    config = run_config(
-        "road", parameters, types, method, settings, frequencies=frequencies.tolist(), amplitude=road_amplitude,
-        road_phase=road_phase, vehicle_speed=speed,
-    )  # fmt: skip
-    store = PointStore(folder, config, resume) if method == "time" else None
     with progress_runner("road sweep", quiet) as progress:
-        result = road_sweep(
-            parameters.model, frequencies, mount_types=types, amplitude=road_amplitude, road_phase=road_phase,  # type: ignore[arg-type]
-            vehicle_speed=speed, method=method, settings=settings, workers=workers, store=store, progress=progress,
-            parameters_json=parameters.to_json(),
+        result = em.road_sweep(
+            parameters, frequencies.tolist(), mount_types=types, amplitude=road_amplitude, road_phase=road_phase,
+            vehicle_speed=speed, method=method, settings=settings, workers=workers, progress=progress, out=folder,
+            resume=resume,
         )  # fmt: skip
-    result.attrs["parameters_origin"] = parameters.origin
-    for path in write_sweep(result, folder, road_figures(result)):
-        if not quiet:
+    _echo_written(result.written, quiet)
+    report_failures(result.data)
+
+
+def _echo_written(paths: list[Path], quiet: bool) -> None:
+    if not quiet:
+        for path in paths:
             click.echo(f"wrote {path}")
-    report_failures(result)
 
 
 @sweep_group.command("engine")
@@ -151,30 +123,24 @@ def sweep_engine_command(
     workers: int | None, quiet: bool, tolerance: float, rtol: float, max_periods: int, rpm_min: str, rpm_max: str,
 ) -> None:  # fmt: skip
     """Steady-state amplitude per engine order against engine speed."""
-    from enginemount.analyses.frequency_response import engine_sweep
+    import math
+
+    import enginemount as em
     from enginemount.cli.options import output_folder
-    from enginemount.params import loading
-    from enginemount.plots.sweep import engine_figures
-    from enginemount.results.store import PointStore
 
     types = mount_type_list(mounts)
     rpm = grid(rpm_min, rpm_max, points, spacing, "rpm", "--rpm-min", "--rpm-max")
     check_workers(workers)
-    parameters = loading.load_vehicle(vehicle)
+    parameters = em.load_vehicle(vehicle)
     folder = output_folder(out)
     settings = sweep_settings(tolerance, rtol, max_periods)
-    config = run_config("engine", parameters, types, method, settings, rpm=rpm.tolist())
-    store = PointStore(folder, config, resume) if method == "time" else None
     with progress_runner("engine sweep", quiet) as progress:
-        result = engine_sweep(
-            parameters.model, rpm, mount_types=types, method=method, settings=settings,  # type: ignore[arg-type]
-            workers=workers, store=store, progress=progress, parameters_json=parameters.to_json(),
+        result = em.engine_sweep(
+            parameters, [value * math.pi / 30.0 for value in rpm.tolist()], mount_types=types, method=method,
+            settings=settings, workers=workers, progress=progress, out=folder, resume=resume,
         )  # fmt: skip
-    result.attrs["parameters_origin"] = parameters.origin
-    for path in write_sweep(result, folder, engine_figures(result)):
-        if not quiet:
-            click.echo(f"wrote {path}")
-    report_failures(result)
+    _echo_written(result.written, quiet)
+    report_failures(result.data)
 
 
 @main.command("mount-stiffness")
@@ -246,9 +212,8 @@ def mount_stiffness_command(
     """
     import sys
 
-    from enginemount.analyses.dynamic_stiffness import dynamic_stiffness, to_rows
-    from enginemount.params import loading
-    from enginemount.results.io import save_figure, write_csv, write_netcdf
+    import enginemount as em
+    from enginemount.results.io import save_figure
 
     if mount_file is not None and (vehicle is not None or mount is not None):
         raise InputError("give --mount-file, or --vehicle/--mount, not both")
@@ -262,35 +227,30 @@ def mount_stiffness_command(
     outputs = {"--csv": csv_path, "--plot": plot_path, "--netcdf": netcdf_path}
     check_outputs(outputs)
 
-    parameters = loading.load_mount(mount_file) if mount_file is not None else loading.load_vehicle(vehicle)
-    name, hydraulic = loading.mount_of(parameters, mount)
+    parameters = em.load_mount(mount_file) if mount_file is not None else em.load_vehicle(vehicle)
+    name, _ = parameters.hydraulic_mount(mount)
     n_runs = len(values) * points * (5 if branches and method == "time" else 1)
     with progress_runner(f"rig: {name}", quiet, total=n_runs) as progress:
-        result = dynamic_stiffness(
-            hydraulic, values, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name,
-            method=method, **({} if progress is None else {"progress": progress}),
+        result = em.mount_stiffness(
+            parameters, values, frequencies.tolist(), mount_name=mount, branches=branches, method=method,
+            settings=settings, workers=workers, progress=progress,
         )  # fmt: skip
-    result.attrs["parameters_origin"] = parameters.origin
 
-    rows = to_rows(result)
-    columns = ["amplitude_m", "frequency_hz", "stiffness_n_per_m", "loss_angle_deg"]
-    columns += ["branch", "stable"] if method == "continuation" else (["branch"] if branches else [])
+    columns, rows = result.csv_table()
     if csv_path is not None:
-        write_csv(csv_path, columns, rows)
+        result.to_csv(csv_path)
     if netcdf_path is not None:
-        write_netcdf(result, netcdf_path)
+        result.to_netcdf(netcdf_path)
     if plot_path is not None:
-        from enginemount.plots.stiffness import plot_dynamic_stiffness
-
-        save_figure(plot_dynamic_stiffness(result), plot_path)
+        save_figure(result.plot(), plot_path)
     if not quiet:
         _print_rows(columns, rows, name, parameters.origin)
         for path in outputs.values():
             if path is not None:
                 click.echo(f"wrote {path}")
-    if result.attrs["n_failures"]:
-        click.echo(f"error: {result.attrs['n_failures']} run(s) failed; their points are NaN:", err=True)
-        click.echo(result.attrs["failures"], err=True)
+    if result.n_failures:
+        click.echo(f"error: {result.n_failures} run(s) failed; their points are NaN:", err=True)
+        click.echo(result.failures, err=True)
         sys.exit(EXIT_POINTS_FAILED)
 
 

@@ -20,13 +20,12 @@ from enginemount.cli.options import (
 from enginemount.errors import InputError
 
 
-def warn_static(equilibrium: Any) -> None:
-    """Warn on standard error of each mount whose static deflection exceeds the limit."""
-    for name in equilibrium.exceeded:
-        deflection = equilibrium.mount_deflection[name]
+def warn_static(exceeded: dict[str, Any], limit: float) -> None:
+    """Warn on standard error of each mount whose static deflection (u, v, w) [m] exceeds the limit."""
+    for name, deflection in exceeded.items():
         click.echo(
             f"warning: mount {name}: static deflection {', '.join(f'{1e3 * d:.2f}' for d in deflection)} mm "
-            f"(u, v, w) exceeds the limit {1e3 * equilibrium.limit:g} mm",
+            f"(u, v, w) exceeds the limit {1e3 * limit:g} mm",
             err=True,
         )
 
@@ -57,33 +56,27 @@ def modes_command(
     axial rate) and complex modes of the full linearised state with the fluid states. The
     table puts the paper's Table 1 beside the six engine-dominant undamped modes.
     """
-    from enginemount.analyses import modes as modal
-    from enginemount.model.vehicle import build_model, static_equilibrium
-    from enginemount.params import loading
-    from enginemount.results.io import write_csv
+    import enginemount as em
 
     check_outputs({"--csv": csv_path})
     limit = None if max_static_deflection is None else quantity(max_static_deflection, "m", "--max-static-deflection")
-    parameters = loading.load_vehicle(vehicle)
-    model = build_model(parameters.model, mounts)  # type: ignore[arg-type]
-    warn_static(static_equilibrium(model, limit))
-    found = modal.all_modes(model)
+    parameters = em.load_vehicle(vehicle)
+    result = em.modes(parameters, mount_type=mounts, max_static_deflection=limit)
+    warn_static(result.static_deflection_exceeded, result.static_deflection_limit)
     if csv_path is not None:
-        write_csv(csv_path, list(modal.COLUMNS), [m.row() for m in found])
-    click.echo(f"modes of {parameters.origin} ({', '.join(sorted(set(model.mount_types)))} mounts)")
-    engine = modal.engine_modes([m for m in found if m.kind == "undamped"])
+        result.to_csv(csv_path)
+    click.echo(f"modes of {parameters.origin} ({', '.join(sorted(set(result.mount_types)))} mounts)")
     click.echo("engine-dominant undamped modes beside the paper's Table 1 (hydraulic mounts):")
     click.echo(f"{'mode':>5} {'rad/s':>9} {'Hz':>7} {'paper rad/s':>12} {'diff %':>7}  dominant (engine KE %)")
-    for i, m in enumerate(engine):
-        paper = modal.PAPER_TABLE_1[i] if i < len(modal.PAPER_TABLE_1) else float("nan")
+    for m, paper in result.paper_table_1():
         click.echo(
             f"{m.number:>5} {m.frequency:9.2f} {m.frequency / 6.283185307179586:7.3f} {paper:12.1f} "
             f"{100 * (m.frequency / paper - 1):7.2f}  {m.dominant} ({100 * m.engine_share:.0f})"
         )
-    for kind in ("undamped", "complex"):
+    for kind, found in (("undamped", result.undamped()), ("complex", result.complex())):
         click.echo(f"\n{kind} modes:")
         click.echo(f"{'mode':>5} {'rad/s':>9} {'Hz':>8} {'zeta':>7}  dominant DOF (KE %)")
-        for m in (m for m in found if m.kind == kind):
+        for m in found:
             top = int(m.energy.argmax())
             click.echo(
                 f"{m.number:>5} {m.frequency:9.2f} {m.frequency / 6.283185307179586:8.3f} {m.damping_ratio:7.3f}  "
@@ -140,23 +133,13 @@ def calibrate_command(
     """
     from pathlib import Path
 
-    import numpy as np
-
-    from enginemount.analyses.calibration import calibrate, calibrated_table, write_calibrated
-    from enginemount.params import loading
-    from enginemount.params.schema import VehicleParameters
+    import enginemount as em
 
     targets = _frequency_list(target_frequencies, unit)
     check_outputs({"--out": out})
-    base = loading.load_vehicle(vehicle)
-    assert isinstance(base.model, VehicleParameters)  # load_vehicle validates a vehicle set
-    result = calibrate(
-        base.model,
-        np.asarray(targets, dtype=float),
-        regularisation=regularisation,
-        base_name=base.origin,
-        sized_to_rate=base.sized_to_rate,
-    )
+    base = em.load_vehicle(vehicle)
+    calibration = em.calibrate(base, targets, regularisation=regularisation)
+    result = calibration.result
     click.echo(f"calibrated {base.origin}: {'converged' if result.success else 'NOT converged: ' + result.message}")
     click.echo(f"{'target rad/s':>13} {'fitted rad/s':>13} {'error %':>8}")
     for t, f in zip(result.targets, result.fitted, strict=True):
@@ -172,8 +155,7 @@ def calibrate_command(
         command = f"enginemount calibrate --target-frequencies {target_text} --unit {unit} --vehicle {vehicle}"
         if regularisation != 1e-4:
             command += f" --regularisation {regularisation:g}"
-        table = calibrated_table(vehicle, result, name=name or Path(out).stem, command=command)
-        write_calibrated(table, out)
+        calibration.write(out, name=name or Path(out).stem, command=command)
         click.echo(f"wrote {out}")
 
 
@@ -268,11 +250,9 @@ def simulate_command(
     rtol: float, out: str, plot_path: str | None,
 ) -> None:  # fmt: skip
     """Time response of the full vehicle to engine and road excitation (netCDF)."""
-    from enginemount.analyses.time_response import simulate
+    import enginemount as em
     from enginemount.cli.roads import road_input
-    from enginemount.model.vehicle import build_model, static_equilibrium
-    from enginemount.params import loading
-    from enginemount.results.io import save_figure, write_netcdf
+    from enginemount.results.io import save_figure
 
     check_outputs({"--out": out, "--plot": plot_path})
     check_rtol(rtol)
@@ -288,19 +268,15 @@ def simulate_command(
     )  # fmt: skip
     if speed is None and road is None:
         raise InputError("nothing excites the vehicle: give --engine-speed and/or --road sine|iso8608|bump")
-    parameters = loading.load_vehicle(vehicle)
-    warn_static(static_equilibrium(build_model(parameters.model, mounts)))  # type: ignore[arg-type]
-    result = simulate(
-        parameters.model,  # type: ignore[arg-type]
-        duration=quantity(duration, "s", "--duration"), mounts=mounts, engine_speed=speed, road_input=road,
+    parameters = em.load_vehicle(vehicle)
+    equilibrium = em.static_equilibrium(parameters, mount_type=mounts)
+    warn_static({name: equilibrium.mount_deflection[name] for name in equilibrium.exceeded}, equilibrium.limit)
+    result = em.simulate(
+        parameters, duration=quantity(duration, "s", "--duration"), mount_type=mounts, engine_speed=speed, road=road,
         output_step=quantity(output_step, "s", "--output-step"), rtol=rtol, atol=rtol * 1e-2,
-        parameters_json=parameters.to_json(),
     )  # fmt: skip
-    result.attrs["parameters_origin"] = parameters.origin
-    write_netcdf(result, out)
-    click.echo(f"wrote {out} ({result.sizes['time']} times, {result.attrs['steps']} steps)")
+    result.to_netcdf(out)
+    click.echo(f"wrote {out} ({result.data.sizes['time']} times, {result.data.attrs['steps']} steps)")
     if plot_path is not None:
-        from enginemount.plots.time_response import plot_time_response
-
-        save_figure(plot_time_response(result), plot_path)
+        save_figure(result.plot(), plot_path)
         click.echo(f"wrote {plot_path}")
