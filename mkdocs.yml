@@ -15,6 +15,7 @@ exclude_docs: |
 
 hooks:
   - docs/hooks/reference.py
+  - docs/hooks/api.py
 
 theme:
   name: material

@@ -177,6 +177,14 @@ def test_site_builds_with_warnings_as_errors(tmp_path: Path) -> None:
     # (the help's "[,branch][,stable]" kept as written, not read as a Markdown reference)
     for expected in ("enginemount sweep road", "enginemount study run", "--freq-min", "_deg[,branch][,stable]"):
         assert expected in cli, f"CLI reference lacks {expected!r}"
+    # the API reference documents every public name, and only those
+    import enginemount
+
+    api = (site / "api" / "index.html").read_text(encoding="utf-8")
+    documented = set(re.findall(r'id="enginemount\.([A-Za-z0-9_]+)"', api))
+    public = {name for name in enginemount.__all__ if not name.startswith("__")}
+    assert public - documented == set(), "public names missing from the API reference"
+    assert documented - public == set(), "the API reference documents names that are not public"
     assert not (site / "hooks").exists()
 
 
@@ -184,7 +192,13 @@ def test_site_builds_with_warnings_as_errors(tmp_path: Path) -> None:
 
 
 def _runnable(path: Path) -> bool:
-    return any(b.language in RUN for b in fenced_blocks(path))
+    """Whether a file has anything to run: a Python block or an ``enginemount`` line."""
+    for block in fenced_blocks(path):
+        if block.language == "python":
+            return True
+        if block.language in SHELL and any(args is not None for args, _ in shell_commands(block.text)):
+            return True
+    return False
 
 
 @pytest.mark.parametrize(
