@@ -41,7 +41,7 @@ def on_page_markdown(markdown: str, page: Any, config: Any, files: Any) -> str:
 
 
 def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
-    """On the CLI page, keep bracketed help text as written.
+    """On the CLI page, keep bracketed help text as written, and show no default where none is.
 
     The commands' help is plain text, but Markdown reads ``loss_angle_deg[,branch][,stable]``
     (``mount-stiffness --csv``) as a reference link, which mkdocs-autorefs then cannot resolve
@@ -56,7 +56,8 @@ def on_page_content(html: str, page: Any, config: Any, files: Any) -> str:
         identifier = found.group("identifier") if found else ""
         return f"[{m.group('title')}][{identifier}]"
 
-    return AUTOREF.sub(literal, html)
+    # mkdocs-click 0.9 shows click 8.3's marker of "no default" as a default; show none.
+    return AUTOREF.sub(literal, html).replace("<code>Sentinel.UNSET</code>", "")
 
 
 def render(what: str) -> str:

@@ -177,6 +177,7 @@ def test_site_builds_with_warnings_as_errors(tmp_path: Path) -> None:
     # (the help's "[,branch][,stable]" kept as written, not read as a Markdown reference)
     for expected in ("enginemount sweep road", "enginemount study run", "--freq-min", "_deg[,branch][,stable]"):
         assert expected in cli, f"CLI reference lacks {expected!r}"
+    assert "Sentinel.UNSET" not in cli  # click's marker of "no default", not a default
     # the API reference documents every public name, and only those
     import enginemount
 
