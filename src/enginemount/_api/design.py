@@ -53,6 +53,10 @@ def _number(value: object) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _integer(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def _check_targets(
     peak_frequency: float, design_amplitude: float, peak_loss_angle: float | None, decouple_below: float | None
 ) -> None:
@@ -399,21 +403,21 @@ def fit_mount(
     names = None if fit is None else [n.strip() for n in fit if n.strip()]
     if names is not None:
         identification.check_fit_names(names)
-    if not (isinstance(stiffness_uncertainty, int | float) and math.isfinite(stiffness_uncertainty)
-            and 0 < stiffness_uncertainty < 1):  # fmt: skip
+    if not (_number(stiffness_uncertainty) and 0 < stiffness_uncertainty < 1):
         raise InputError(f"stiffness_uncertainty = {stiffness_uncertainty!r}: must be in (0, 1) (0.02 = 2 %)")
-    if not (isinstance(loss_angle_uncertainty, int | float) and 0 < loss_angle_uncertainty < math.pi):
+    if not (_number(loss_angle_uncertainty) and 0 < loss_angle_uncertainty < math.pi):
         raise InputError(f"loss_angle_uncertainty = {loss_angle_uncertainty!r} rad: must be > 0 and below pi rad")
-    if not (isinstance(bound_factor, int | float) and math.isfinite(bound_factor) and bound_factor > 1):
+    if not (_number(bound_factor) and bound_factor > 1):
         raise InputError(f"bound_factor = {bound_factor!r}: must be > 1")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) or max_iterations < 1:
+    if not (_integer(max_iterations) and max_iterations >= 1):
         raise InputError(f"max_iterations = {max_iterations!r}: must be an integer >= 1")
     measured, source = _measurements(data)
     identification.check_fit_names(names, measured)
     loaded = _mount_set(base)
     _, hydraulic = as_mount(loaded, argument="base")
-    for line in measured.skipped if warn is not None else ():
-        warn(line)
+    if warn is not None:
+        for line in measured.skipped:
+            warn(line)
     result = identification.fit_mount(
         hydraulic, measured, names, stiffness_uncertainty=stiffness_uncertainty,
         loss_angle_uncertainty=loss_angle_uncertainty, bound_factor=bound_factor,

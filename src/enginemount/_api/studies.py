@@ -37,8 +37,12 @@ def _spec_path(spec: str | Path, argument: str = "spec") -> Path:
     return Path(spec)
 
 
+def _integer(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
 def _check_cluster(scheduler: Any, workers: int | None) -> None:
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+    if workers is not None and not (_integer(workers) and workers >= 1):
         raise InputError(f"workers = {workers!r}: must be an integer >= 1")
     if isinstance(scheduler, str):
         if not scheduler.strip():
@@ -92,7 +96,7 @@ class StudyResult:
         analyses' arrays)."""
         from enginemount.studies.store import open_results
 
-        return open_results(self.folder)  # type: ignore[no-any-return]
+        return open_results(self.folder)
 
     @property
     def failures(self) -> list[tuple[str, str]]:
