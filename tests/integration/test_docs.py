@@ -25,6 +25,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shlex
@@ -33,6 +34,7 @@ import subprocess
 import sys
 import textwrap
 import time
+import types
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -149,6 +151,45 @@ def test_examples_are_found() -> None:
     assert sum(1 for args, _ in commands if args is not None) >= 10
     unexpected = [line for args, line in commands if args is None and not line.startswith(NOT_RUN)]
     assert not unexpected, f"shell lines neither run nor known not to be run: {unexpected}"
+
+
+# --- the build hooks -------------------------------------------------------------------------
+
+
+def _hook(name: str) -> types.ModuleType:
+    spec = importlib.util.spec_from_file_location(f"docs_hook_{name}", ROOT / "docs" / "hooks" / f"{name}.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_parameter_reference_rows() -> None:
+    """Each field's row: unit, what it accepts with the loader's bounds, default, description."""
+    reference = _hook("reference")
+    vehicle = reference.render("vehicle")
+    assert "| `sprung_mass` | `kg` | quantity; > 0 | required | M_s: sprung (body) mass |" in vehicle
+    assert "| `suspension_damping` | `N*s/m` | quantity; >= 0 | required |" in vehicle
+    assert "### `[corners.fl]` { #vehicle-cornerparameters }" in vehicle
+    assert "Also `[corners.fr]`, `[corners.rl]`, `[corners.rr]`." in vehicle
+    assert "| `inertia` | `kg*m^2` | 3 x 3 x quantity | required |" in vehicle
+    assert "[[engine.crank_train.cylinders]]" in vehicle
+    mount = reference.render("mount")
+    assert '| `decoupler_mode` |  | one of `"floating"`, `"blocked"` | `"floating"` |' in mount
+    assert "### `[hydraulic.geometry]`" in mount
+    sources = reference.render("sources")
+    assert "| `gravity` | 9.80665 | `m/s^2` | standard gravity (CGPM 1901, ISO 80000-3) |" in sources
+
+
+def test_api_reference_follows_all() -> None:
+    api = _hook("api")
+    placed = api.sections(["load_vehicle", "SineRoad", "brand_new"])
+    assert [(title, names) for title, _, names in placed] == [
+        ("Parameter sets", ["load_vehicle"]),
+        ("Road inputs", ["SineRoad"]),
+        ("Other public names", ["brand_new"]),
+    ]
+    assert "::: enginemount.road_sweep" in api.render()
 
 
 # --- the site --------------------------------------------------------------------------------
