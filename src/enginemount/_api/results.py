@@ -159,7 +159,7 @@ class StiffnessResult(Result):
         """One row per amplitude, frequency and distinct branch (:meth:`columns`)."""
         from enginemount.analyses.dynamic_stiffness import to_rows
 
-        return self.columns(), to_rows(self.data)  # type: ignore[return-value]
+        return self.columns(), list(to_rows(self.data))
 
     def figures(self) -> dict[str, Figure]:
         """``stiffness``: |K*| and loss angle against frequency, one curve per amplitude."""

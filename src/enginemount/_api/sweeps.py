@@ -258,7 +258,8 @@ def reproduce(
     from enginemount.report.html import render
     from enginemount.results.io import atomic_path, save_figure, write_csv, write_netcdf
 
-    if isinstance(points, bool) or not isinstance(points, int) or points < 4:
+    given: object = points  # checked: a caller's value, whatever its annotation
+    if isinstance(given, bool) or not isinstance(given, int) or given < 4:
         raise InputError(f"points = {points!r}: must be an integer >= 4")
     parameters = as_vehicle(vehicle)
     folder = output_folder(out)

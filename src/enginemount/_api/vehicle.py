@@ -311,7 +311,7 @@ def metrics(
     from enginemount.analyses.metrics import design_metrics, mode_placement
 
     parameters = as_vehicle(vehicle)
-    bands = dict(mode_bands or {})
+    bands: dict[int, Any] = dict(mode_bands or {})  # checked: a caller's data, whatever its annotation
     for mode, band in bands.items():
         if not (isinstance(band, tuple | list) and len(band) == 2):
             raise InputError(f"mode_bands[{mode!r}] = {band!r}: give a (low, high) pair in Hz")

@@ -163,9 +163,15 @@ def rpm(text: str, option: str) -> float:
     return quantity(in_unit(text, "rpm"), "rad/s", option) * 30.0 / math.pi
 
 
+#: Most workers (threads or local processes) ``--workers`` may ask for: far more than any
+#: machine has cores, far fewer than what would exhaust its processes or memory.
+MAX_WORKERS = 1024
+
+
 def check_workers(workers: int | None) -> None:
-    if workers is not None and workers < 1:
-        raise InputError(f"--workers = {workers}: must be >= 1")
+    """``--workers`` from 1 to :data:`MAX_WORKERS`."""
+    if workers is not None and not 1 <= workers <= MAX_WORKERS:
+        raise InputError(f"--workers = {workers}: must be from 1 to {MAX_WORKERS}")
 
 
 def check_rtol(rtol: float) -> None:
@@ -182,7 +188,9 @@ def steady_state_settings(tolerance: float, rtol: float, max_periods: int | None
         if max_periods < 3:
             raise InputError(f"--max-periods = {max_periods}: must be >= 3")
         extra["max_periods"] = max_periods
-    return em.SteadyStateSettings(rtol=rtol, atol=rtol * 1e-2, tolerance=tolerance, **extra)
+    # atol = rtol / 100 as the API's defaults write it (3e-5 gives 3e-7 exactly, where rtol * 1e-2 is
+    # 3.0000000000000004e-7), so a run with default options has the identity of the API's default run
+    return em.SteadyStateSettings(rtol=rtol, atol=rtol / 100, tolerance=tolerance, **extra)
 
 
 def sweep_settings(tolerance: float, rtol: float, max_periods: int) -> Any:
