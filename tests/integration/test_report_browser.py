@@ -169,14 +169,16 @@ def study_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def _png_pixels(path: Path) -> np.ndarray:
-    """The screenshot's pixels (rows x columns x channels), read by matplotlib's PNG reader."""
-    import matplotlib.image
+    """The screenshot's RGB pixels (rows x columns x 3, uint8), read by Pillow (matplotlib's own
+    image library)."""
+    from PIL import Image
 
     data = path.read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
     width, height = struct.unpack(">II", data[16:24])
-    pixels = np.asarray(matplotlib.image.imread(io.BytesIO(data), format="png"))
-    assert pixels.shape[:2] == (height, width)
+    with Image.open(io.BytesIO(data)) as image:
+        pixels = np.asarray(image.convert("RGB"))
+    assert pixels.shape == (height, width, 3)
     return pixels
 
 
@@ -203,8 +205,9 @@ def _check(visit: Visit, min_images: int, title: str) -> None:
     assert width >= 1000 and height > 1500, (width, height)  # the whole page, not the viewport
     # a page of text and figures: many distinct colours, and far from a blank (uniform) page
     step = max(1, height // 2000)  # every step-th row: enough to tell, fast on a 20000-row page
-    rgb = np.round(255 * pixels[::step, :, :3]).astype(np.uint8).reshape(-1, 3)
-    assert len(np.unique(rgb, axis=0)) > 50
+    rgb = pixels[::step].reshape(-1, 3).astype(np.int32)
+    colours = np.unique((rgb[:, 0] << 16) | (rgb[:, 1] << 8) | rgb[:, 2])
+    assert len(colours) > 50, len(colours)
     assert float(rgb.std()) > 10.0
 
 
