@@ -62,6 +62,10 @@ def dotted(path: Path_) -> str:
 
 # ------------------------------------------------------------------------- hostile values
 finite = st.floats(allow_nan=False, allow_infinity=False)
+#: Numbers a field's own unit might carry that are physically absurd or at a float's limits.
+extreme_numbers = st.sampled_from(
+    [0, -1, 0.0, -0.0, 1e-300, 5e-324, 1e300, 1.7e308, -1e300, 1e-12, 1e12, 2**63, -(2**63), 1e-9, 3]
+)
 special_floats = st.sampled_from([math.nan, math.inf, -math.inf, -0.0, 0.0, 1e308, -1e308, 5e-324])
 units = st.sampled_from(["mm", "m", "kg", "N/m", "N*s/m", "Hz", "rpm", "rad/s", "s", "kN/m", "m^5/N", "Pa", "degC"])
 quantity_strings = st.one_of(
@@ -146,8 +150,16 @@ def mutated_table(
         path = draw(st.sampled_from(paths))
         parent = _get(tree, path[:-1])
         key = path[-1]
-        action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "add", "wrap", "table"]))
-        if action == "replace":
+        action = draw(st.sampled_from(["replace", "replace", "replace", "delete", "add", "wrap", "table", "extreme"]))
+        old = parent[key]
+        if action == "extreme" and not (isinstance(old, (int, float, str)) and not isinstance(old, bool)):
+            action = "replace"
+        if action == "extreme":  # nearly valid: the same unit, an extreme or non-physical number
+            number = draw(extreme_numbers)
+            unit = old.split(None, 1)[1] if isinstance(old, str) and " " in old.strip() else ""
+            value = f"{number!r} {unit}".strip() if isinstance(old, str) else number
+            parent[key] = value
+        elif action == "replace":
             value = draw(values)
             parent[key] = value
         elif action == "delete":
@@ -171,8 +183,7 @@ def mutated_table(
         elif action == "wrap":  # {value = ..., source = ...} around any value (also a table)
             value = draw(st.one_of(unicode_text, st.integers(), st.just("x" * 5000)))
             parent[key] = {"value": parent[key], "source": value}
-        else:  # a table where a value goes, or a value where a table goes
-            old = parent[key]
+        elif action == "table":  # a table where a value goes, or a value where a table goes
             value = draw(st.one_of(scalars, st.lists(scalars, max_size=3))) if isinstance(old, dict) else {"a": old}
             parent[key] = value
         mutations.append(Mutation(action, dotted(path), value))

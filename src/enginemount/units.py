@@ -79,9 +79,6 @@ def shown(value: Any, limit: int = 60) -> str:
 
 
 def _parse(text: str, unit: str, what: str) -> float:
-    import pint
-
-    registry = _registry()
     stripped = text.strip()
     if not stripped:
         raise InputError(f"{what} = {text!r}: empty; expected a quantity in {unit}")
@@ -89,22 +86,36 @@ def _parse(text: str, unit: str, what: str) -> float:
         raise InputError(
             f"{what} = {shown(text)}: too long for a quantity in {unit} (at most {MAX_QUANTITY_LENGTH} characters)"
         )
+    kind, result = _convert(stripped, unit)
+    if kind == "ok":
+        return float(result)
+    if kind == "dimension":
+        raise InputError(f"{what} = {shown(text)}: has units of {result}, which cannot be converted to {unit}")
+    raise InputError(f"{what} = {shown(text)}: cannot read it as a quantity in {unit} ({result})")
+
+
+@lru_cache(maxsize=4096)
+def _convert(stripped: str, unit: str) -> tuple[str, float | str]:
+    """``("ok", value in unit)``, ``("dimension", its units)`` or ``("unreadable", why)``; cached,
+    since parsing with pint takes a millisecond and a parameter file repeats its units."""
+    import pint
+
+    registry = _registry()
+    quantity = None
     try:
         quantity = registry.Quantity(stripped)
         if not isinstance(quantity, registry.Quantity):
-            return _real(quantity)
+            return "ok", _real(quantity)
         if quantity.dimensionless and quantity.units == registry.dimensionless:
-            return _real(quantity.magnitude)
-        return _real(quantity.to(unit).magnitude)
-    except pint.errors.DimensionalityError:
-        raise InputError(
-            f"{what} = {shown(text)}: has units of {quantity.units:~}, which cannot be converted to {unit}"
-        ) from None
+            return "ok", _real(quantity.magnitude)
+        return "ok", _real(quantity.to(unit).magnitude)
+    except pint.errors.DimensionalityError as exc:
+        return "dimension", f"{quantity.units:~}" if quantity is not None else str(exc)
     except Exception as exc:  # any failure to read a typed text is the text's fault
         # pint's parser raises what its tokenizer and evaluator raise: SyntaxError, TokenError,
         # ZeroDivisionError ("5 mm / 0"), OverflowError ("2 ** 100000"), RecursionError, ...
-        reason = f"{type(exc).__name__}: {exc}" if not isinstance(exc, pint.errors.PintError) else str(exc)
-        raise InputError(f"{what} = {shown(text)}: cannot read it as a quantity in {unit} ({reason[:120]})") from None
+        reason = str(exc) if isinstance(exc, pint.errors.PintError) else f"{type(exc).__name__}: {exc}"
+        return "unreadable", reason[:120]
 
 
 def _real(magnitude: Any) -> float:

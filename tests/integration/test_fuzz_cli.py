@@ -92,9 +92,13 @@ def stubbed_compute() -> Iterator[None]:
 
     try:
         for module_name, names in COMPUTE.items():
+            # the public API's names are set on the package (its lazy imports not triggered); an
+            # analysis module only if something imported it already (importing one may compile)
+            if module_name != "enginemount" and module_name not in sys.modules:
+                continue
             module = importlib.import_module(module_name)
             for name in names:
-                if hasattr(module, name):
+                if module_name == "enginemount" or hasattr(module, name):
                     saved.append((module, name, module.__dict__.get(name, None)))
                     setattr(module, name, stub)
         yield
@@ -332,6 +336,21 @@ def test_the_stubs_stop_every_computing_command(tmp_path: Path) -> None:
             args = [*name, *(_fill(a, tmp_path) for a in BASE_ARGS.get(name, []))]
             result = invoke(args, " ".join(name))
             assert isinstance(result.exception, ComputeReached), f"{args}: {result.output[-2000:]}"
+
+
+@pytest.mark.parametrize("workers", ["2147483648", str(2**63), "1025"])
+@pytest.mark.parametrize("command", [("study", "run"), ("sweep", "road"), ("mount-stiffness",), ("tune-mount",)])
+def test_a_huge_worker_count_is_refused_before_computing(
+    tmp_path: Path, command: tuple[str, ...], workers: str
+) -> None:
+    """Found by the fuzz: --workers 2**31 reached the computation (a local cluster of 2**31
+    processes); now at most MAX_WORKERS."""
+    _setup(tmp_path)
+    args = [*command, *(_fill(a, tmp_path) for a in BASE_ARGS.get(command, [])), "--workers", workers]
+    with stubbed_compute():
+        result = invoke(args)
+    assert not isinstance(result.exception, ComputeReached), f"{args}: reached the computation"
+    assert result.exit_code == 2 and "--workers" in result.stderr, result.output
 
 
 # ------------------------------------------------------------------------- 3. output failures
