@@ -125,12 +125,13 @@ class ParameterSet:
 
         if self.table is None:
             raise InputError(f"{self.origin}: a set built from a bare model has no file table to replace values in")
-        if not isinstance(values, dict) or not values:
+        given: object = values  # checked: a caller's value, whatever its annotation
+        if not isinstance(given, dict) or not given:
             raise InputError(f"replace: values = {values!r}: give a non-empty dict of parameter path to value")
         changed = ", ".join(f"{path} = {value!r}" for path, value in values.items())
         origin = f"{self.origin} with {changed}"
         _, replaced = paths.replace(self.table, values, self.kind, origin, source or "set by ParameterSet.replace")
-        return replaced  # type: ignore[no-any-return]
+        return replaced
 
     def write(self, path: str | Path) -> Path:
         """Write the set as a TOML parameter file (atomically) that every command accepts."""
