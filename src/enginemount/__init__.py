@@ -13,7 +13,9 @@ attributes), ``.plot()``, ``.to_netcdf()`` and ``.to_csv()``::
 
 Every name in ``__all__`` is public and documented (docs/api.md); everything else, the
 subpackages included, is the implementation and may change. Units are SI throughout: lengths
-in m, frequencies in Hz, engine and crank speeds in rad/s, forces in N.
+in m, forces in N, excitation frequencies in Hz (road and rig), engine and crank speeds in
+rad/s, and natural frequencies in rad/s (``Mode.frequency``, as the paper's Table 1) with their
+value in Hz beside them (``frequency_hz``).
 """
 
 from importlib.metadata import PackageNotFoundError as _PackageNotFoundError

@@ -463,7 +463,7 @@ def loss_peak(
     """Frequency and size of the largest loss angle of a mount on the rig at one amplitude.
 
     A log-spaced grid of ``points`` over ``frequency_range`` [Hz], its best point refined by a
-    bounded Brent search in ln f to ``tolerance`` (docs/mount-design.md, "Targets").
+    bounded Brent search in ln f to ``tolerance`` (docs/mount-design.md, "Tuning a mount").
 
     Parameters
     ----------
