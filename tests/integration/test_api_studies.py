@@ -216,8 +216,15 @@ def test_errors_name_the_argument(tmp_path: Path, studies: dict[str, Any]) -> No
         em.run_study(studies["spec"], tmp_path / "out", workers=0)
     with pytest.raises(em.InputError, match="scheduler = ''"):
         em.optimise(studies["spec"], tmp_path / "out", scheduler="")
-    with pytest.raises(em.InputError, match=r"out = .*already holds a study"):
+    # the folder checks are the command line's: their messages name --out and --resume
+    with pytest.raises(em.InputError, match=r"^--out = .*already holds a study.*continue it with --resume"):
         em.run_study(studies["spec"], studies["folder"] / "api")
+    with pytest.raises(em.InputError, match=r"^--resume: --out = .*holds no study"):
+        em.run_study(studies["spec"], tmp_path, resume=True)
+    optimised = tmp_path / "opt.toml"
+    optimised.write_text(OPTIMISE)
+    with pytest.raises(em.InputError, match=r"^--out = .*already holds .*use --resume"):
+        em.optimise(optimised, studies["folder"] / "api")
     with pytest.raises(em.InputError, match="method = 'fourier'"):
         em.study_sensitivity(studies["folder"] / "api", "fourier")
     with pytest.raises(em.InputError, match="sobol"):
