@@ -113,7 +113,9 @@ class Mutation:
 
     def __str__(self) -> str:
         shown = repr(self.value)
-        return f"{self.action} {self.path}" + (f" = {shown[:80]}" if self.action in ("replace", "wrap", "add") else "")
+        return f"{self.action} {self.path}" + (
+            f" = {shown[:80]}" if self.action in ("replace", "wrap", "add", "extreme") else ""
+        )
 
 
 @dataclass(frozen=True)

@@ -183,7 +183,7 @@ def no_sweep_figures(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(plots, "engine_figures", lambda *a, **k: {})
 
 
-@settings(FUZZ, max_examples=int(60 * SCALE))
+@settings(FUZZ, max_examples=int(400 * SCALE))
 @given(case=parameter_files(kind="vehicle"), command=st.sampled_from(sorted(VEHICLE_COMMANDS)))
 def test_a_mutated_vehicle_file_on_the_command_line(case, command, tmp_path_factory, no_sweep_figures) -> None:
     folder = tmp_path_factory.mktemp("cli")
@@ -193,7 +193,7 @@ def test_a_mutated_vehicle_file_on_the_command_line(case, command, tmp_path_fact
     event(f"{command}: {check_result(invoke(args), args, _file_names(case, path))}")
 
 
-@settings(FUZZ, max_examples=int(30 * SCALE))
+@settings(FUZZ, max_examples=int(150 * SCALE))
 @given(case=parameter_files(kind="mount"), as_json=st.booleans())
 def test_a_mutated_mount_file_on_the_command_line(case, as_json, tmp_path_factory) -> None:
     folder = tmp_path_factory.mktemp("cli")
@@ -303,7 +303,7 @@ def _setup(folder: Path) -> None:
     (folder / "spec.toml").write_bytes(EXAMPLE_SPEC.read_bytes())
 
 
-@settings(FUZZ, max_examples=int(250 * SCALE))
+@settings(FUZZ, max_examples=int(2000 * SCALE))
 @given(invocation=hostile_invocations())
 def test_hostile_option_values_for_every_command(invocation, tmp_path_factory) -> None:
     name, template, names = invocation

@@ -36,7 +36,7 @@ from fuzz_strategies import (
 #: ENGINEMOUNT_FUZZ_SCALE=10 runs ten times the cases (a longer hunt; the suite runs 1x).
 SCALE = float(os.environ.get("ENGINEMOUNT_FUZZ_SCALE", "1"))
 FUZZ = settings(
-    max_examples=int(150 * SCALE), deadline=None, derandomize=True, database=None,
+    max_examples=int(1000 * SCALE), deadline=None, derandomize=True, database=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )  # fmt: skip
 
@@ -86,7 +86,7 @@ def test_a_mutated_parameter_file_loads_or_names_the_field(case: ParameterCase, 
     event(check_case(case, tmp_path_factory.mktemp("fuzz")))
 
 
-@settings(FUZZ, max_examples=int(100 * SCALE))
+@settings(FUZZ, max_examples=int(600 * SCALE))
 @given(data=st.data(), kind=st.sampled_from(["vehicle", "mount"]))
 def test_from_dict_of_a_mutated_table_loads_or_names_the_field(data: st.DataObject, kind: str) -> None:
     """The same without TOML in between: values TOML cannot hold stay out, the rest is the same."""
@@ -101,7 +101,7 @@ def test_from_dict_of_a_mutated_table_loads_or_names_the_field(data: st.DataObje
         event("loaded")
 
 
-@settings(FUZZ, max_examples=int(300 * SCALE))
+@settings(FUZZ, max_examples=int(1500 * SCALE))
 @given(value=st.one_of(quantity_strings, values))
 @example(value="x" * 100_000)
 @example(value="2 ** 100000 m")
@@ -158,3 +158,33 @@ def test_a_long_value_is_cut_in_the_message() -> None:
     with pytest.raises(ParameterError) as caught:
         loading.from_dict(table, "mount")
     assert "name = " in str(caught.value) and len(str(caught.value)) < 500
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "expected"),
+    [
+        (
+            ("mounts", "right", "position", "value", 2),
+            "1e300 mm",
+            r"mounts\.right\.position = .*\[2\] = 1e\+297 m: too large",
+        ),
+        (("engine", "mass", "value"), "5e-324 kg", r"engine\.mass = .*too small for a parameter"),
+        (("body", "sprung_mass", "value"), 1e31, r"body\.sprung_mass = .*too large for a parameter"),
+    ],
+)
+def test_a_value_the_model_cannot_hold_is_refused(path: tuple, value: object, expected: str) -> None:
+    """Found by the fuzz: a mount 1e297 m from the engine loaded, then modes and metrics failed
+    inside scipy ("array must not contain infs or NaNs") and sweep road with LinAlgError."""
+    table = builtin_table("vehicle", "paper")
+    holder = table
+    for part in path[:-1]:
+        holder = holder[part]
+    holder[path[-1]] = value
+    with pytest.raises(ParameterError, match=expected):
+        loading.from_dict(table, "vehicle")
+
+
+def test_every_built_in_set_is_inside_the_magnitude_limits() -> None:
+    for kind in ("vehicle", "mount"):
+        for name in loading.builtin_names(kind):  # type: ignore[arg-type]
+            loading.load(name, kind)  # type: ignore[arg-type]

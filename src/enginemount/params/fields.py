@@ -29,14 +29,38 @@ QUANTITY_JSON_SCHEMA: dict[str, Any] = {
 }
 
 
+#: Largest magnitude of a parameter in SI; and, for a quantity with a unit, the smallest
+#: non-zero one. Every parameter of a vehicle or a mount lies many orders of magnitude inside
+#: (compliances ~1e-11 m^5/N, turbulent resistances ~1e13 N s^2/m^8); a value outside is a
+#: typing error, and would overflow the model's matrices to inf and NaN (1e300 mm for a mount's
+#: position made modes and metrics fail inside scipy).
+MAX_MAGNITUDE = 1e30
+MIN_MAGNITUDE = 1e-30
+
+
+def in_range(number: float, unit: str) -> float:
+    """``number`` if its magnitude is a parameter's (:data:`MAX_MAGNITUDE`, :data:`MIN_MAGNITUDE`)."""
+    size = abs(number)
+    if size > MAX_MAGNITUDE:
+        raise ValueError(
+            f"{number:g} {unit}: too large for a parameter (at most {MAX_MAGNITUDE:g} in magnitude)".strip()
+        )
+    if unit and 0 < size < MIN_MAGNITUDE:
+        raise ValueError(
+            f"{number:g} {unit}: too small for a parameter (zero, or at least {MIN_MAGNITUDE:g} in magnitude)"
+        )
+    return number
+
+
 def _converter(unit: str) -> BeforeValidator:
     def convert(value: Any) -> float:
         try:
-            return to_si(value, unit, what="value")
+            number = to_si(value, unit, what="value")
         except InputError as exc:
             # pydantic turns ValueError into a located validation error; keep our wording.
             message = str(exc).split(": ", 1)[-1]
             raise ValueError(message) from None
+        return in_range(number, unit)
 
     return BeforeValidator(convert)
 
@@ -88,10 +112,15 @@ def vector(unit: str, length: int | None, description: str | None = None) -> tup
     def convert(value: Any) -> tuple[float, ...]:
         if not isinstance(value, (list, tuple)) or not value or (length is not None and len(value) != length):
             raise ValueError(f"expected a list of {size} in {unit or 'dimensionless units'}")
-        try:
-            return tuple(to_si(item, unit, what=f"[{i}]") for i, item in enumerate(value))
-        except InputError as exc:
-            raise ValueError(str(exc)) from None
+        numbers = []
+        for i, item in enumerate(value):
+            try:
+                numbers.append(in_range(to_si(item, unit, what=f"[{i}]"), unit))
+            except InputError as exc:
+                raise ValueError(str(exc)) from None
+            except ValueError as exc:
+                raise ValueError(f"[{i}] = {exc}") from None
+        return tuple(numbers)
 
     schema: dict[str, Any] = {
         "type": "array",
