@@ -235,9 +235,13 @@ BASE_ARGS: dict[tuple[str, ...], list[str]] = {
     ],
 }  # fmt: skip
 
+#: Marks a name that is the value given (its start), for a positional argument.
+QUOTED = "\x01quoted:"
+
 #: Messages that name what an option sets in other words than the option's name: each is a
 #: finding in a command module owned elsewhere, pinned by an xfail(strict=True) test below.
-KNOWN_WORDING = {"--max-static-deflection": ("static deflection limit",)}
+#: (--max-static-deflection was one: ``modes`` named "static deflection limit"; fixed.)
+KNOWN_WORDING: dict[str, tuple[str, ...]] = {}
 
 path_values = st.sampled_from(
     ["{file}", "{dir}", "{file}/sub.csv", "{dir}/missing/x.csv", "{dir}/new.csv", "{dir}/é ü.nc", "/proc/version",
@@ -289,7 +293,7 @@ def hostile_invocations(draw: st.DrawFn) -> tuple[tuple[str, ...], list[str], li
         args.insert(0, value)
         names += [a.human_readable_name for a in arguments] + ["SPEC", "DIRECTORY", "study", "study file"]
         # a positional argument has no option name; a message quoting the value names it
-        names += [_fill(value, Path("/"))[:20]] if value.strip() and "{" not in value else []
+        names += [QUOTED + value] if value.strip() else []
     flags = [p for p in command.params if isinstance(p, click.Option) and p.is_flag and p.name != "help"]
     args += draw(st.lists(st.sampled_from([f.opts[0] for f in flags]), max_size=2, unique=True)) if flags else []
     # a message may also name what the hostile value made invalid: the set or file it points to
@@ -310,6 +314,7 @@ def test_hostile_option_values_for_every_command(invocation, tmp_path_factory) -
     folder = tmp_path_factory.mktemp("opts")
     _setup(folder)
     args = [*name, *(_fill(a, folder) for a in template)]
+    names = [_fill(n[len(QUOTED) :], folder)[:20] if n.startswith(QUOTED) else n for n in names]
     with stubbed_compute():
         result = invoke(args, " ".join(name))
     event(f"{' '.join(name)}: {check_result(result, args, names)}")
@@ -495,12 +500,8 @@ def test_a_full_disk_while_writing_the_results_leaves_no_partial_file(
 
 
 # ------------------------------------------------------------------ findings in command modules
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli/vehicle.py modes_command parses --max-static-deflection (line 62) without checking it is > 0; "
-    "model/statics.py:57 then refuses it as 'static deflection limit = ...', not naming the option",
-)
 def test_modes_names_max_static_deflection_when_it_is_not_positive() -> None:
+    """Found by the fuzz (the message said "static deflection limit = ..."); fixed in cli/vehicle.py."""
     result = invoke(["modes", "--max-static-deflection", "-1 mm"])
     assert result.exit_code == 2 and "--max-static-deflection" in result.stderr, result.stderr
 
