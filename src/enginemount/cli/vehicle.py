@@ -60,6 +60,8 @@ def modes_command(
 
     check_outputs({"--csv": csv_path})
     limit = None if max_static_deflection is None else quantity(max_static_deflection, "m", "--max-static-deflection")
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        raise InputError(f"--max-static-deflection = {max_static_deflection!r}: must be a length > 0")
     parameters = em.load_vehicle(vehicle)
     result = em.modes(parameters, mount_type=mounts, max_static_deflection=limit)
     warn_static(result.static_deflection_exceeded, result.static_deflection_limit)
