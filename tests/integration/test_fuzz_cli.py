@@ -506,12 +506,11 @@ def test_modes_names_max_static_deflection_when_it_is_not_positive() -> None:
     assert result.exit_code == 2 and "--max-static-deflection" in result.stderr, result.stderr
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli/study.py study_run_command (and optimise_command) test Path(spec).is_file(), which raises "
-    "OSError for a name too long for the file system; guard's OSError fallback then names the file, not SPEC",
-)
-def test_study_run_names_spec_when_its_name_is_too_long(tmp_path: Path) -> None:
-    result = invoke(["study", "run", "x" * 300, "--out", str(tmp_path / "out")])
+@pytest.mark.parametrize("command", [["study", "run"], ["optimise"]])
+@pytest.mark.parametrize("spec", ["x" * 300, "a\x00b.toml"])
+def test_study_commands_name_spec_when_the_file_system_refuses_its_name(
+    tmp_path: Path, command: list[str], spec: str
+) -> None:
+    result = invoke([*command, spec, "--out", str(tmp_path / "out")])
     assert result.exception is None or isinstance(result.exception, SystemExit), _why(result)
     assert result.exit_code == 2 and "SPEC" in result.stderr, result.stderr

@@ -11,9 +11,14 @@ import click
 
 import enginemount as em
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
-from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
+from enginemount.cli.options import (
+    check_cluster,
+    check_study_file,
+    cluster_workers_option,
+    quiet_option,
+    scheduler_option,
+)
 from enginemount.cli.progress import progress_runner
-from enginemount.errors import InputError
 
 
 @main.command("optimise")
@@ -42,8 +47,7 @@ def optimise_command(
     reported NOT feasible. Exit status 3 if some trials failed (all outputs still written).
     """
     check_cluster(scheduler, workers)
-    if not Path(spec).is_file():
-        raise InputError(f"SPEC = {spec!r}: no such study file")
+    check_study_file(spec)
     words = ["enginemount", "optimise", spec, "--out", out]
     words += ["--scheduler", scheduler] if scheduler is not None else []
     words += ["--workers", str(workers)] if workers is not None else []

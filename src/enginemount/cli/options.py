@@ -163,6 +163,10 @@ def rpm(text: str, option: str) -> float:
     return quantity(in_unit(text, "rpm"), "rad/s", option) * 30.0 / math.pi
 
 
+#: Most points a sweep's ``--points`` may ask for (the fuzz's --points 2**31 made the grid's
+#: allocation alone exhaust the memory).
+MAX_POINTS = 100_000
+
 #: Most workers (threads or local processes) ``--workers`` may ask for: far more than any
 #: machine has cores, far fewer than what would exhaust its processes or memory.
 MAX_WORKERS = 1024
@@ -238,6 +242,8 @@ def grid(
         raise InputError(f"{high_name} = {high_text!r}: must be >= {low_name} ({low:g}{shown_unit})")
     if points < 1 or (points == 1 and high != low):
         raise InputError(f"--points = {points}: must be >= 2 (or 1 with {equal})")
+    if points > MAX_POINTS:  # the grid alone would take points x 8 bytes (2**31: 17 GB)
+        raise InputError(f"--points = {points}: at most {MAX_POINTS} (split a finer sweep into several)")
     return np.linspace(low, high, points) if spacing == "linear" else np.geomspace(low, high, points)
 
 
@@ -273,3 +279,16 @@ def output_folder(out: str) -> Any:
         raise InputError(f"--out = {shown_path(out)}: cannot make the folder ({exc.strerror or exc})") from None
     probe_folder(folder, f"--out = {shown_path(out)}")
     return folder
+
+
+def check_study_file(spec: str) -> None:
+    """InputError naming SPEC unless it is an existing file (a name the file system refuses, too long
+    or holding a NUL, is no such file)."""
+    from pathlib import Path
+
+    try:
+        found = Path(spec).is_file()
+    except (OSError, ValueError):
+        found = False
+    if not found:
+        raise InputError(f"SPEC = {spec!r}: no such study file")

@@ -16,9 +16,14 @@ import click
 
 import enginemount as em
 from enginemount.cli.main import EXIT_POINTS_FAILED, guard, main
-from enginemount.cli.options import check_cluster, cluster_workers_option, quiet_option, scheduler_option
+from enginemount.cli.options import (
+    check_cluster,
+    check_study_file,
+    cluster_workers_option,
+    quiet_option,
+    scheduler_option,
+)
 from enginemount.cli.progress import progress_runner
-from enginemount.errors import InputError
 
 
 @main.group("study")
@@ -46,8 +51,7 @@ def study_run_command(
     the exit status is then 3.
     """
     check_cluster(scheduler, workers)
-    if not Path(spec).is_file():
-        raise InputError(f"SPEC = {spec!r}: no such study file")
+    check_study_file(spec)
     with progress_runner("designs", quiet) as progress:
         result = em.run_study(spec, out, scheduler=scheduler, workers=workers, resume=resume, progress=progress)
     summary = result.summary
