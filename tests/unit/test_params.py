@@ -211,3 +211,19 @@ def test_builtin_files_validate_against_the_schema(kind: loading.Kind, folder: s
     with pytest.raises(jsonschema.ValidationError):
         bad = {"name": "x", "hydraulic": {"track_inertial": 1.0}} if kind == "mount" else {"name": 3}
         jsonschema.validate(bad, schema)
+
+
+def test_the_schema_carries_each_quantitys_bounds_for_bare_numbers() -> None:
+    """An editor refuses a bare (SI) number outside a field's bounds, as the loader does; a
+    quantity string is checked by the loader only (its unit is not the schema's to convert)."""
+    import jsonschema
+
+    schema = loading.json_schema("mount")
+    table = tomllib.loads((resources.files("enginemount.params") / "data" / "mounts" / "default.toml").read_text())
+    table["hydraulic"]["decoupler_gap"] = -1e-3  # a gap must be > 0
+    with pytest.raises(jsonschema.ValidationError, match="less than or equal to the minimum of 0"):
+        jsonschema.validate(table, schema)
+    table["hydraulic"]["decoupler_gap"] = "-1 mm"
+    jsonschema.validate(table, schema)
+    with pytest.raises(ParameterError, match="decoupler_gap"):
+        loading.from_dict(table, "mount")

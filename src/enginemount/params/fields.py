@@ -24,11 +24,6 @@ class StrictModel(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-QUANTITY_JSON_SCHEMA: dict[str, Any] = {
-    "anyOf": [{"type": "number"}, {"type": "string"}],
-}
-
-
 #: Largest magnitude of a parameter in SI; and, for a quantity with a unit, the smallest
 #: non-zero one. Every parameter of a vehicle or a mount lies many orders of magnitude inside
 #: (compliances ~1e-11 m^5/N, turbulent resistances ~1e13 N s^2/m^8); a value outside is a
@@ -85,9 +80,13 @@ def quantity(
     gt, ge, lt, le
         Bounds on the SI value.
     """
+    number: dict[str, Any] = {"type": "number"}  # a bare number is the SI value, so the bounds apply to it
+    for key, bound in (("exclusiveMinimum", gt), ("minimum", ge), ("exclusiveMaximum", lt), ("maximum", le)):
+        if bound is not None:
+            number[key] = bound
     return (
         _converter(unit),
-        WithJsonSchema({**QUANTITY_JSON_SCHEMA, "unit": unit, "description": description}),
+        WithJsonSchema({"anyOf": [number, {"type": "string"}], "unit": unit, "description": description}),
         Field(description=description, gt=gt, ge=ge, lt=lt, le=le, json_schema_extra={"unit": unit}),
     )
 
