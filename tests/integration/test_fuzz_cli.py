@@ -358,6 +358,31 @@ def test_a_huge_worker_count_is_refused_before_computing(
     assert result.exit_code == 2 and "--workers" in result.stderr, result.output
 
 
+@pytest.mark.parametrize("command", [("sweep", "road"), ("sweep", "engine"), ("mount-stiffness",)])
+def test_a_huge_point_count_is_refused_before_computing(tmp_path: Path, command: tuple[str, ...]) -> None:
+    """Found by the fuzz (a run killed for memory): --points 2**31 made the frequency grid alone
+    take 17 GB before anything was checked further; now at most MAX_POINTS."""
+    _setup(tmp_path)
+    base = [a for a in BASE_ARGS.get(command, []) if a not in ("--points", "2")]
+    args = [*command, *(_fill(a, tmp_path) for a in base), "--points", str(2**31)]
+    with stubbed_compute():
+        result = invoke(args)
+    assert not isinstance(result.exception, ComputeReached), f"{args}: reached the computation"
+    assert result.exit_code == 2 and "--points = 2147483648: at most" in result.stderr, result.output
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="cli/reproduce.py reproduce_command checks only --points >= 4 (and _api/sweeps.py:262 the same): "
+    "--points 2**40 reaches em.reproduce, whose log-spaced grid then asks numpy for 8 TB (MemoryError)",
+)
+def test_reproduce_refuses_a_huge_point_count_before_computing(tmp_path: Path) -> None:
+    with stubbed_compute():
+        result = invoke(["reproduce", "--out", str(tmp_path / "paper"), "--points", str(2**40)])
+    assert not isinstance(result.exception, ComputeReached), "reached the computation"
+    assert result.exit_code == 2 and "--points" in result.stderr, result.output
+
+
 # ------------------------------------------------------------------------- 3. output failures
 def _partial_files(folder: Path) -> list[str]:
     return sorted(p.name for p in folder.rglob("*") if p.name.endswith(".part") or p.name.startswith("."))
