@@ -227,3 +227,14 @@ def test_the_schema_carries_each_quantitys_bounds_for_bare_numbers() -> None:
     jsonschema.validate(table, schema)
     with pytest.raises(ParameterError, match="decoupler_gap"):
         loading.from_dict(table, "mount")
+
+
+def test_a_problem_at_a_derived_field_names_the_value_it_came_from() -> None:
+    """The rear mount's rubber rate is derived from its rates[2]: a bad rate written there is
+    reported at the derived field, with where its value came from."""
+    from enginemount.params import paths
+
+    table, _ = paths.file_table("paper")
+    bad = paths.set_in_table(table, {"mounts.rear.rates[2]": -1.0})
+    with pytest.raises(ParameterError, match=r"rubber_stiffness is derived: = mounts\.rear\.rates\[2\]"):
+        loading.from_dict(bad, "vehicle")

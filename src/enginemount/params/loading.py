@@ -462,6 +462,7 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
         model = model_cls.model_validate(data)
     except ValidationError as exc:
         collector.validation(exc, model_cls, "", data)
+    collector.note_derived(derived)
     collector.raise_if_any()
     assert model is not None
     records = {

@@ -46,6 +46,14 @@ class _Collector:
                 else:
                     self.add(f"{path} = {_show(value)}: {message}{suffix}")
 
+    def note_derived(self, derived: dict[str, str]) -> None:
+        """Say, of each problem at a derived field, what it was derived from (the value the
+        user wrote is there, not at the field the model checks)."""
+        for i, text in enumerate(self.problems):
+            path = text.split(" = ", 1)[0].split(": ", 1)[0]
+            if path in derived:
+                self.problems[i] = f"{text} [{path} is derived: {derived[path]}]"
+
     def raise_if_any(self) -> None:
         if self.problems:
             raise ParameterError(self.problems, source=self.origin)
