@@ -132,3 +132,13 @@ def test_guard_turns_an_escaped_oserror_into_exit_2() -> None:
     assert result.exit_code == 2 and isinstance(result.exception, SystemExit)
     assert result.stderr.startswith("error: '/no/such/xxx") and "No such file or directory" in result.stderr
     assert "(509 characters)" in result.stderr and len(result.stderr) < 200
+
+
+def test_a_name_near_the_limit_in_multibyte_characters_is_written(tmp_path: Path) -> None:
+    """Found by the fuzz: a 121-character name of 'é' (242 bytes) passed the check, then the
+    temporary file's name (the name's first 200 characters, 400 bytes) was too long."""
+    target = tmp_path / ("é" * 121)
+    check_writable(target, "--out")
+    write_csv(target, ["a"], [{"a": 1.0}])
+    assert target.read_text().splitlines() == ["a", "1.0"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]

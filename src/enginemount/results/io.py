@@ -63,6 +63,12 @@ def probe_folder(folder: Path, what: str) -> None:
         os.unlink(name)
 
 
+def _cut(name: str, size: int) -> str:
+    """``name`` cut to at most ``size`` bytes of UTF-8 (a temporary file's name must stay within
+    the file system's limit, 255 bytes, when the name itself is near it)."""
+    return name.encode()[:size].decode(errors="ignore")
+
+
 def _name_max(folder: Path) -> int:
     try:
         return os.pathconf(folder, "PC_NAME_MAX")
@@ -80,7 +86,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """
     target = Path(path)
     try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{target.name[:200]}.", suffix=".part", dir=target.parent)
+        handle, temporary = tempfile.mkstemp(prefix=f".{_cut(target.name, 200)}.", suffix=".part", dir=target.parent)
     except OSError as exc:
         raise OutputError(f"cannot write {shown_path(target)}: {exc.strerror or exc}") from None
     os.close(handle)
