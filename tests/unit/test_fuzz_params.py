@@ -188,3 +188,13 @@ def test_every_built_in_set_is_inside_the_magnitude_limits() -> None:
     for kind in ("vehicle", "mount"):
         for name in loading.builtin_names(kind):  # type: ignore[arg-type]
             loading.load(name, kind)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("rate", ["5e-324 N/m", "1e-31 N/m", 1e300])
+def test_a_sized_mount_with_an_extreme_rate_is_a_parameter_error(rate: object) -> None:
+    """Found by the fuzz: rates[2] = 5e-324 N/m on a mount sized to its rate gave a similarity
+    scale of 0, and sized_to_rate's ValueError escaped the loader."""
+    table = builtin_table("vehicle", "paper")
+    table["mounts"]["left"]["rates"]["value"][2] = rate
+    with pytest.raises(ParameterError, match=r"mounts\.left\.rates"):
+        loading.from_dict(table, "vehicle")

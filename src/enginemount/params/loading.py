@@ -42,6 +42,7 @@ from pydantic import BaseModel, ValidationError
 
 from enginemount.components.hydraulic_geometry import SIMILARITY_EXPONENTS, lumped_from_geometry, sized_to_rate
 from enginemount.errors import InputError, ParameterError
+from enginemount.params.fields import in_range
 from enginemount.params.json_schema import json_schema as json_schema
 from enginemount.params.problems import _Collector, _show
 from enginemount.params.schema import (
@@ -371,7 +372,12 @@ def _size_to_rate(
     scale = axial_rate / validated.rubber_stiffness
     fields = HydraulicMountParameters.model_fields
     sized = dict(base)
-    for key, value in sized_to_rate(values, scale).items():
+    try:
+        scaled = sized_to_rate(values, scale)
+    except ValueError as exc:  # a scale the similarity cannot take (0 or inf from extreme rates)
+        collector.add(f"{path}.size_to_rate = true: cannot size {base_origin} to the rate {axial_rate:g} N/m ({exc})")
+        return None
+    for key, value in scaled.items():
         exponent = SIMILARITY_EXPONENTS.get(key, 0)
         if exponent == 0 or key in overridden:
             continue
@@ -444,8 +450,8 @@ def _axial_rate(mount: dict[str, Any]) -> float:
         rates = mount.get("rates")
         value = rates[2] if isinstance(rates, list) and len(rates) == 3 else None
     try:
-        rate = to_si(value, "N/m", what="rate")
-    except (InputError, TypeError, ValueError):
+        rate = in_range(to_si(value, "N/m", what="rate"), "N/m")
+    except (InputError, TypeError, ValueError):  # validation reports the rate itself
         return math.nan
     return rate if rate > 0 else math.nan
 
