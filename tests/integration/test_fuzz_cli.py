@@ -28,6 +28,7 @@ import json
 import os
 import signal
 import sys
+import tempfile
 import traceback
 from collections.abc import Iterator
 from pathlib import Path
@@ -125,7 +126,13 @@ def time_limit(seconds: int, what: str) -> Iterator[None]:
 
 
 def invoke(args: list[str], what: str = "") -> Result:
-    with time_limit(LIMIT_S, what or " ".join(a[:40] for a in args[:3])):
+    """Run the command in a fresh empty working folder (a hostile relative path such as
+    ``--out=-1`` is written there, not into the repository) within :data:`LIMIT_S`."""
+    with (
+        tempfile.TemporaryDirectory(prefix="fuzz-cwd-", ignore_cleanup_errors=True) as cwd,
+        contextlib.chdir(cwd),
+        time_limit(LIMIT_S, what or " ".join(a[:40] for a in args[:3])),
+    ):
         return CliRunner().invoke(main, args)
 
 
