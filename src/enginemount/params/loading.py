@@ -461,7 +461,8 @@ def _validate(data: dict[str, Any], kind: Kind, origin: str) -> ParameterSet:
     sources: dict[str, str] = {}
     data = _strip_sources(data, "", sources)
     sized: list[str] = []
-    data = _prepare(data, kind, collector, sources, derived := {}, sized)
+    derived: dict[str, str] = {}
+    data = _prepare(data, kind, collector, sources, derived, sized)
     model_cls: type[BaseModel] = VehicleParameters if kind == "vehicle" else MountFile
     model = None
     try:
