@@ -378,11 +378,6 @@ def test_a_huge_point_count_is_refused_before_computing(tmp_path: Path, command:
     assert result.exit_code == 2 and "--points = 2147483648: at most" in result.stderr, result.output
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cli/reproduce.py reproduce_command checks only --points >= 4 (and _api/sweeps.py:262 the same): "
-    "--points 2**40 reaches em.reproduce, whose log-spaced grid then asks numpy for 8 TB (MemoryError)",
-)
 def test_reproduce_refuses_a_huge_point_count_before_computing(tmp_path: Path) -> None:
     with stubbed_compute():
         result = invoke(["reproduce", "--out", str(tmp_path / "paper"), "--points", str(2**40)])

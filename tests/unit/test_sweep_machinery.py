@@ -242,3 +242,27 @@ def test_linear_road_sweep_is_the_state_space_model(vehicle) -> None:
         value = result[name].sel(mount_type="hydraulic", frequency=frequency, harmonic=1.0)
         assert float(value) == pytest.approx(abs(y[k]), rel=1e-12, abs=1e-300)
     assert float(result["engine_z"].sel(harmonic=2.0).max()) == 0.0
+
+
+def test_a_failure_taking_a_result_cancels_the_tasks_not_yet_started(tmp_path) -> None:
+    """A store that cannot write (disk full) reaches the user at once: the points still queued
+    are cancelled instead of all being computed first."""
+    import time
+    from concurrent.futures import ThreadPoolExecutor
+
+    solved: list = []
+
+    class Slow(_Toy):
+        def steady_state_run(self, point):
+            time.sleep(0.05)
+            solved.append(point)
+            return _Run(point, self.starts)
+
+    class Full(PointStore):
+        def add(self, key, record):
+            raise OSError(28, "No space left on device")
+
+    branches = [[("a", float(x))] for x in range(1, 21)]
+    with ThreadPoolExecutor(max_workers=1) as pool, pytest.raises(OSError, match="No space left"):
+        sweeps.run(methods.TIME, Slow([]), branches, executor=pool, store=Full(tmp_path, {"toy": 1}, False))
+    assert len(solved) < 5  # of 20: the first, and at most the ones already running

@@ -30,6 +30,9 @@ if TYPE_CHECKING:
 
 Progress = Callable[[int, int], None]
 DEFAULT_MOUNT_TYPES = ("hydraulic", "rubber")
+#: ``reproduce``'s road frequencies: at least 4 (the findings read neighbouring points), at most
+#: the command line's largest grid (cli/options.py).
+MIN_POINTS, MAX_POINTS = 4, 100_000
 
 
 def run_identity(
@@ -259,8 +262,8 @@ def reproduce(
     from enginemount.results.io import atomic_path, save_figure, write_csv, write_netcdf
 
     given: object = points  # checked: a caller's value, whatever its annotation
-    if isinstance(given, bool) or not isinstance(given, int) or given < 4:
-        raise InputError(f"points = {points!r}: must be an integer >= 4")
+    if isinstance(given, bool) or not isinstance(given, int) or not MIN_POINTS <= given <= MAX_POINTS:
+        raise InputError(f"points = {points!r}: must be an integer from {MIN_POINTS} to {MAX_POINTS}")
     parameters = as_vehicle(vehicle)
     folder = output_folder(out)
     study = paper_study.run(parameters, folder, points=points, resume=resume, workers=workers, progress=progress)

@@ -122,7 +122,16 @@ def _take_all(
     tasks: Sequence[Sequence[Key]],
     take: Callable[[Sequence[Key], Sequence[PointRecord]], None],
 ) -> None:
-    """Submit every task, then take the results in the order submitted."""
+    """Submit every task, then take the results in the order submitted. When taking one fails
+    (the store cannot write, say), the tasks not yet started are cancelled before the error goes
+    on, so that it reaches the user now rather than after every other point has run."""
     futures = [executor.submit(solve_task, method, problem, task) for task in tasks]
-    for task, future in zip(tasks, futures, strict=True):
-        take(task, future.result())
+    try:
+        for task, future in zip(tasks, futures, strict=True):
+            take(task, future.result())
+    except BaseException:
+        for future in futures:
+            cancel = getattr(future, "cancel", None)  # concurrent.futures and dask futures have it
+            if cancel is not None:
+                cancel()
+        raise

@@ -40,8 +40,8 @@ def reproduce_command(
     """
     import enginemount as em
 
-    if points < 4:
-        raise InputError(f"--points = {points}: must be >= 4")
+    if not 4 <= points <= 100_000:
+        raise InputError(f"--points = {points}: must be from 4 to 100000")
     check_workers(workers)
     parameters = em.load_vehicle(vehicle)
     folder = output_folder(out)

@@ -258,6 +258,12 @@ def simulate_command(
 
     check_outputs({"--out": out, "--plot": plot_path})
     check_rtol(rtol)
+    duration_s = quantity(duration, "s", "--duration")
+    if not (math.isfinite(duration_s) and duration_s > 0):
+        raise InputError(f"--duration = {duration_s!r} s: must be a finite time > 0")
+    step = quantity(output_step, "s", "--output-step")
+    if not (math.isfinite(step) and 0 < step <= duration_s):
+        raise InputError(f"--output-step = {step!r} s: must be > 0 and at most --duration ({duration_s:g} s)")
     speed = None
     if engine_speed is not None:
         speed = quantity(in_unit(engine_speed, "rpm"), "rad/s", "--engine-speed")
@@ -274,8 +280,8 @@ def simulate_command(
     equilibrium = em.static_equilibrium(parameters, mount_type=mounts)
     warn_static({name: equilibrium.mount_deflection[name] for name in equilibrium.exceeded}, equilibrium.limit)
     result = em.simulate(
-        parameters, duration=quantity(duration, "s", "--duration"), mount_type=mounts, engine_speed=speed, road=road,
-        output_step=quantity(output_step, "s", "--output-step"), rtol=rtol, atol=rtol * 1e-2,
+        parameters, duration=duration_s, mount_type=mounts, engine_speed=speed, road=road, output_step=step, rtol=rtol,
+        atol=rtol * 1e-2,
     )  # fmt: skip
     result.to_netcdf(out)
     click.echo(f"wrote {out} ({result.data.sizes['time']} times, {result.data.attrs['steps']} steps)")
