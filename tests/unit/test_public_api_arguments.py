@@ -55,6 +55,18 @@ def test_simulate_passes_each_argument_to_the_integrator() -> None:
     assert "mount_force_rear_z" in columns
 
 
+def test_simulate_runs_the_vehicle_given_and_records_it() -> None:
+    vehicle = em.load_vehicle("paper")
+    stiffer = vehicle.replace({"mounts.*.rates[2]": 400e3})
+    base = em.simulate(vehicle, duration=0.05, engine_speed=300.0)
+    other = em.simulate(stiffer, duration=0.05, engine_speed=300.0)
+    z = base.data["displacement"].sel(dof="engine_z").values
+    assert not np.allclose(other.data["displacement"].sel(dof="engine_z").values, z, rtol=1e-3, atol=1e-9)
+    assert other.data.attrs["parameters_origin"] == stiffer.origin
+    assert "set by ParameterSet.replace" in other.data.attrs["parameters"]
+    assert base.data.attrs["rtol"] == 1e-6 and base.data.attrs["atol"] == pytest.approx(1e-8)
+
+
 def test_road_sweep_passes_amplitude_phase_speed_types_and_settings() -> None:
     base = em.road_sweep("paper", [6.0], mount_types=["rubber"], method="linear")
     assert base.data["mount_type"].values.tolist() == ["rubber"]

@@ -106,7 +106,7 @@ def output_folder(out: str | Path, argument: str = "out") -> Path:
     folder = Path(out)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{argument} = {str(out)!r}: exists and is not a folder")
-    parent = folder.parent if str(folder.parent) else Path(".")
+    parent = folder.parent  # "." for a bare name
     if not parent.is_dir():
         raise InputError(f"{argument} = {str(out)!r}: folder {str(parent)!r} does not exist")
     folder.mkdir(exist_ok=True)
