@@ -221,3 +221,46 @@ def test_loaders_name_kinds_and_sets() -> None:
 
     assert as_vehicle(model).origin == "<VehicleParameters 'paper'>"
     assert as_vehicle(None).origin == "built-in paper"
+
+
+def test_engine_sweep_writes_a_folder_the_command_line_resumes(tmp_path: Path) -> None:
+    from click.testing import CliRunner
+
+    from enginemount.cli import main
+
+    stiffer = em.load_vehicle("paper").replace({"mounts.*.rates[2]": 300e3})
+    result = em.engine_sweep(stiffer, [2000 * math.pi / 30.0], mount_types=["rubber"], out=tmp_path / "api")
+    assert result.data.attrs["method"] == "time"  # the default
+    assert result.data.attrs["parameters_origin"] == stiffer.origin
+    assert "set by ParameterSet.replace" in result.data.attrs["parameters"]
+    lines = (tmp_path / "api" / "points.jsonl").read_text().splitlines()
+    config = json.loads(lines[0])["config"]
+    assert (config["sweep"], config["rpm"], config["method"], config["mounts"]) == (
+        "engine",
+        [2000.0],
+        "time",
+        ["rubber"],
+    )
+    assert "300000" in config["parameters"]
+    assert {p.name for p in (tmp_path / "api").iterdir()} >= {"sweep.nc", "sweep.csv", "engine_sweep.png"}
+    base = em.engine_sweep("paper", [2000 * math.pi / 30.0], mount_types=["rubber"], out=tmp_path / "cli")
+    assert not np.allclose(base["engine_z"].values, result["engine_z"].values, rtol=1e-3)
+    args = ["sweep", "engine", "--mounts", "rubber", "--rpm-min", "2000", "--rpm-max", "3000", "--points", "2"]
+    # the command line's identity differs (two speeds): its --resume of the API's one-speed folder is refused
+    run = CliRunner().invoke(main, [*args, "--out", str(tmp_path / "cli"), "--resume", "--quiet"])
+    assert run.exit_code == 2 and "rpm" in run.output
+
+
+def test_the_modes_figure_stacks_each_modes_energy_shares() -> None:
+    found = em.modes("paper")
+    for kind, chosen in (("undamped", found.undamped()), ("complex", found.complex())):
+        figure = found.plot(kind)
+        axis = figure.axes[0]
+        heights = np.array([[bar.get_height() for bar in bars] for bars in axis.containers])  # dof x mode
+        assert heights.shape == (13, len(chosen))
+        np.testing.assert_allclose(heights.sum(axis=0), 100.0, rtol=1e-9)
+        np.testing.assert_allclose(heights[:, 0], 100 * chosen[0].energy, rtol=1e-9, atol=1e-12)
+        labels = [tick.get_text() for tick in axis.get_xticklabels()]
+        assert labels[0] == f"{chosen[0].number}\n{chosen[0].frequency / (2 * math.pi):.2f} Hz"
+        assert kind in axis.get_title() and "built-in paper" in axis.get_title()
+        assert [t.get_text() for t in axis.get_legend().get_texts()][:2] == ["engine_x", "engine_y"]
