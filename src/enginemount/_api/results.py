@@ -41,6 +41,16 @@ class Result:
     def __getitem__(self, key: Any) -> Any:
         return self.data[key]
 
+    @property
+    def failures(self) -> str:
+        """The points or runs that failed, one per line with the solver's message (empty if none)."""
+        return str(self.data.attrs.get("failures", ""))
+
+    @property
+    def n_failures(self) -> int:
+        """How many points or runs failed (their values are NaN; the others are kept)."""
+        return int(self.data.attrs.get("n_failures", 0))
+
     def __repr__(self) -> str:
         sizes = ", ".join(f"{name}: {size}" for name, size in self.data.sizes.items())
         return f"<{type(self).__name__} ({sizes})>"
@@ -95,16 +105,6 @@ class SweepResult(Result):
     ``<quantity>_phase`` [deg]; ``converged``, ``branch`` and ``stable`` per point.
     """
 
-    @property
-    def failures(self) -> str:
-        """The points that failed, one per line with the solver's message (empty if none)."""
-        return str(self.data.attrs.get("failures", ""))
-
-    @property
-    def n_failures(self) -> int:
-        """How many points failed (their values are NaN; the other points are kept)."""
-        return int(self.data.attrs.get("n_failures", 0))
-
     def csv_table(self) -> tuple[list[str], list[dict[str, Any]]]:
         """Columns ``mount_type,frequency_hz,quantity,amplitude,unit,branch,stable`` (road) or
         their engine-speed counterparts, one row per point, quantity, harmonic and branch."""
@@ -136,16 +136,6 @@ class SweepResult(Result):
 class StiffnessResult(Result):
     """Dynamic stiffness |K*| [N/m] and loss angle [deg] of a mount on a displacement rig
     (:func:`mount_stiffness`), on (amplitude [m], frequency [Hz], branch)."""
-
-    @property
-    def failures(self) -> str:
-        """The runs that failed, one per line (empty if none)."""
-        return str(self.data.attrs.get("failures", ""))
-
-    @property
-    def n_failures(self) -> int:
-        """How many runs failed (their points are NaN)."""
-        return int(self.data.attrs.get("n_failures", 0))
 
     def columns(self) -> list[str]:
         """``amplitude_m,frequency_hz,stiffness_n_per_m,loss_angle_deg``, then ``branch`` when

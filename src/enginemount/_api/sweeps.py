@@ -59,6 +59,15 @@ def _store(out: str | Path | None, identity: dict[str, Any], method: str, resume
     return folder, (PointStore(folder, identity, resume) if method == "time" else None)
 
 
+def _finished(data: Any, parameters: ParameterSet, folder: Path | None) -> SweepResult:
+    """The sweep's result, its set's origin recorded, written into ``folder`` when there is one."""
+    data.attrs["parameters_origin"] = parameters.origin
+    result = SweepResult(data)
+    if folder is not None:
+        result.write(folder)
+    return result
+
+
 def road_sweep(
     vehicle: VehicleLike,
     frequencies: Sequence[float],
@@ -129,11 +138,7 @@ def road_sweep(
         vehicle_speed=vehicle_speed, method=method, settings=settings, workers=workers, store=store,
         progress=progress, parameters_json=parameters.to_json(), executor=executor,
     )  # fmt: skip
-    data.attrs["parameters_origin"] = parameters.origin
-    result = SweepResult(data)
-    if folder is not None:
-        result.write(folder)
-    return result
+    return _finished(data, parameters, folder)
 
 
 def engine_sweep(
@@ -168,11 +173,7 @@ def engine_sweep(
         parameters.model, rpm, mount_types=mount_types, method=method, settings=settings, workers=workers,  # type: ignore[arg-type]
         store=store, progress=progress, parameters_json=parameters.to_json(), executor=executor,
     )  # fmt: skip
-    data.attrs["parameters_origin"] = parameters.origin
-    result = SweepResult(data)
-    if folder is not None:
-        result.write(folder)
-    return result
+    return _finished(data, parameters, folder)
 
 
 def _rpm(speed: float) -> float:
