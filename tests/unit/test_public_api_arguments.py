@@ -193,7 +193,8 @@ def test_calibrate_passes_its_regularisation_and_writes_the_command(tmp_path: Pa
     targets = [30.0, 31.0, 41.0, 48.0, 68.0, 78.0]
     loose = em.calibrate("paper-source", targets, regularisation=1e-1)
     assert loose.result.regularisation == 1e-1 and loose.result.base == "built-in paper-source"
-    default = em.calibrate(em.load_vehicle("paper-source"), targets)
+    default = em.calibrate(target_frequencies=targets)  # the source's set by default, as the command line
+    assert default.base.origin == "built-in paper-source"
     assert default.result.regularisation == 1e-4 and loose.residual > default.residual
     table = default.table(name="fitted", command="by hand")
     assert table["name"] == "fitted" and table["calibration"]["command"] == "by hand"

@@ -67,10 +67,9 @@ def mount_stiffness(
     from enginemount.analyses.dynamic_stiffness import dynamic_stiffness
 
     name, hydraulic = as_mount(mount, mount_name)
-    optional = {} if progress is None else {"progress": progress}
     data = dynamic_stiffness(
         hydraulic, amplitudes, frequencies, branches=branches, settings=settings, workers=workers, mount_name=name,
-        executor=executor, method=method, **optional,
+        executor=executor, method=method, progress=progress,
     )  # fmt: skip
     origin = getattr(mount, "origin", None)
     if origin is not None:
