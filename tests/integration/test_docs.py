@@ -13,7 +13,8 @@
   - ```` ```bash ````, ```` ```console ```` and ```` ```sh ```` blocks: every command line
     (backslash continuations joined, ``$`` prompts and ``#`` comments stripped) that starts with
     ``enginemount`` is run through ``enginemount.cli.main`` in this process (click's
-    ``CliRunner``, so the compiled kernels compile once for all of them) and must exit 0.
+    ``CliRunner``, so the compiled kernels compile once for all of them) and must exit 0; a
+    line ``A && B`` is read as its two commands.
     Other lines are not run: ``pip install ...`` (it would change the environment the tests
     run in), ``python -m pytest`` (the suite itself), and other programs (``mutmut``,
     ``dask scheduler``), whose blocks document how to run them by hand. They are listed by
@@ -110,7 +111,10 @@ def shell_commands(text: str) -> list[tuple[list[str] | None, str]]:
             joined.append(current.strip())
         current = ""
     commands: list[tuple[list[str] | None, str]] = []
-    for line in joined:
+    # "pip install . && enginemount reproduce --out results": each part on its own, so that
+    # the command after the install runs (the README's main job)
+    parts = [part.strip() for line in joined for part in line.split(" && ")]
+    for line in parts:
         if line.startswith("#"):
             continue
         words = shlex.split(line, comments=True)
@@ -127,15 +131,18 @@ def shell_commands(text: str) -> list[tuple[list[str] | None, str]]:
 def test_fenced_blocks_and_commands_are_read() -> None:
     text = (
         "intro\n\n```python\nx = 1\n```\n\n- item\n\n    ```bash\n    enginemount modes \\\n"
-        '        --csv "a b.csv"   # a comment\n    pip install .\n    ```\n\n```text\nenginemount no\n```\n'
+        '        --csv "a b.csv"   # a comment\n    pip install .\n    pip install . && enginemount modes\n    ```\n'
+        "\n```text\nenginemount no\n```\n"
     )
     blocks = fenced_blocks(ROOT / "README.md", text)
-    assert [(b.line, b.language) for b in blocks] == [(3, "python"), (9, "bash"), (15, "text")]
+    assert [(b.line, b.language) for b in blocks] == [(3, "python"), (9, "bash"), (16, "text")]
     assert blocks[0].text == "x = 1"
     commands = shell_commands(blocks[1].text)
     assert commands == [
         (["modes", "--csv", "a b.csv"], 'enginemount modes --csv "a b.csv"   # a comment'),
         (None, "pip install ."),
+        (None, "pip install ."),
+        (["modes"], "enginemount modes"),
     ]
 
 
