@@ -160,8 +160,17 @@ def test_reproduce_writes_the_study(tmp_path: Path) -> None:
     code, stdout, stderr = _run("reproduce", "--out", str(out), "--points", "10")
     assert code == 0, stderr
     for name in ("report.html", "sweep.nc", "sweep.csv", "fig05_engine_z.png", "fig10_transmitted_force_z.png",
-                 "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv"):  # fmt: skip
+                 "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv",
+                 "sweep_branches.nc"):  # fmt: skip
         assert (out / name).exists(), name
+    # the same sweep by continuation, for the coexisting responses: one orbit at each point at 5 mm
+    branches = xr.open_dataset(out / "sweep_branches.nc")
+    assert branches.attrs["method"] == "continuation" and branches.sizes["frequency"] == 10
+    assert int(branches["orbit_present"].sum("orbit_branch").max()) == 1
+    assert "coexisting periodic responses: none (continuation over the 10 road frequencies" in stdout
+    coexisting = json.loads((out / "findings.json").read_text())["coexisting_branches"]
+    assert coexisting["checked"] is True and coexisting["points"] == []
+    assert "Coexisting periodic responses" in (out / "report.html").read_text()
     report = (out / "report.html").read_text()
     assert "data:image/png;base64," in report
     assert "src='http" not in report and 'src="http' not in report  # opens offline

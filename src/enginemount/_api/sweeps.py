@@ -253,7 +253,8 @@ def reproduce(
     Table 1 beside the computed modes; road sweeps 0.5-30 Hz (``points`` log-spaced, at least
     4) hydraulic against rubber; time responses at 3000 rpm over the 5 mm road and their
     spectra; the three findings decided and read fully (docs/full-vehicle.md). Writes
-    ``report.html``, ``sweep.nc``, ``sweep.csv``, ``sweep_linear.nc``, ``time_<type>.nc``,
+    ``report.html``, ``sweep.nc``, ``sweep.csv``, ``sweep_linear.nc``, ``sweep_branches.nc`` (the same sweep
+    by continuation: every periodic branch, for the coexisting responses), ``time_<type>.nc``,
     ``modes_<type>.csv``, ``findings.json`` and the figures; ``resume=True`` continues an
     interrupted run in ``out``.
     """
@@ -274,6 +275,8 @@ def reproduce(
     sweep = SweepResult(study.sweep)
     written = sweep.write(folder, {k: v for k, v in figures.items() if k.startswith(("fig", "sweep"))})
     written.append(write_netcdf(study.linear, folder / "sweep_linear.nc"))
+    if study.branches is not None:
+        written.append(write_netcdf(study.branches, folder / "sweep_branches.nc"))
     for kind, data in study.time.items():
         written.append(write_netcdf(data, folder / f"time_{kind}.nc"))
     for name in ("time_hydraulic", "time_rubber", "spectra", "nonlinear_vs_linear", "ratios"):

@@ -29,6 +29,7 @@ from enginemount.analyses import modes as modal
 from enginemount.analyses.frequency_response import SweepSettings, road_sweep
 from enginemount.analyses.time_response import simulate
 from enginemount.components.road import SineRoad
+from enginemount.errors import EngineMountError
 from enginemount.model.vehicle import build_model
 from enginemount.params.loading import ParameterSet
 from enginemount.params.schema import VehicleParameters
@@ -53,6 +54,52 @@ class Study:
     engine_band_hz: tuple[float, float]
     figures: dict[str, Any]
     reading: paper_findings.Reading
+    branches: xr.Dataset | None = None  # the same sweep by continuation: every periodic branch
+    branches_error: str = ""  # why the continuation could not be run, if it could not
+
+
+@dataclass(frozen=True)
+class Coexisting:
+    """Road frequencies of one mount type where more than one periodic response exists."""
+
+    mount_type: str
+    frequency_hz: float
+    orbits: int
+    stable: int
+
+
+def coexisting(branches: xr.Dataset | None) -> list[Coexisting]:
+    """Each (mount type, road frequency) of a continuation sweep with more than one orbit, and
+    how many of them are stable (docs/periodic-orbits.md)."""
+    if branches is None or "orbit_present" not in branches:
+        return []
+    order = ("mount_type", "orbit_branch", "frequency")
+    present = branches["orbit_present"].transpose(*order).values.astype(bool)
+    stable = branches["orbit_stable"].transpose(*order).values == 1  # 1 stable, 0 unstable, -1 unknown
+    out = []
+    for i, kind in enumerate(branches["mount_type"].values):
+        for j, frequency in enumerate(branches["frequency"].values):
+            count = int(present[i, :, j].sum())
+            if count > 1:
+                out.append(
+                    Coexisting(str(kind), float(frequency), count, int((stable[i, :, j] & present[i, :, j]).sum()))
+                )
+    return out
+
+
+def branches_line(study: Study) -> str:
+    """What the continuation found: the coexisting responses, or that there are none."""
+    if study.branches is None:
+        return f"coexisting periodic responses: not checked ({study.branches_error})"
+    found = coexisting(study.branches)
+    points = study.branches.sizes["frequency"]
+    if not found:
+        return (
+            f"coexisting periodic responses: none (continuation over the {points} road frequencies from rest and from "
+            "the decoupler stops found one orbit at each, on both mount types)"
+        )
+    listed = ", ".join(f"{c.mount_type} {c.frequency_hz:.4g} Hz ({c.orbits} orbits, {c.stable} stable)" for c in found)
+    return f"coexisting periodic responses (continuation): {listed}"
 
 
 def run(
@@ -96,9 +143,20 @@ def run(
         )
         for kind in ("hydraulic", "rubber")
     }
+    # the same sweep by continuation: time marching (faster at this size, benchmarks/
+    # bench_reproduce_methods.py) shows the response reached from rest; continuation shows
+    # whether others coexist with it (docs/periodic-orbits.md)
+    branches, branches_error = None, ""
+    try:
+        branches = road_sweep(
+            vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="continuation", workers=workers,
+            parameters_json=parameters.to_json(),
+        )  # fmt: skip
+    except EngineMountError as exc:
+        branches_error = str(exc)
     decided = paper_findings.decide(sweep, band)
     reading = paper_findings.read_fully(sweep, band, vehicle.engine.mass, decided)
-    return Study(parameters, found, sweep, linear, time, decided, band, {}, reading)
+    return Study(parameters, found, sweep, linear, time, decided, band, {}, reading, branches, branches_error)
 
 
 def spectra(time: dict[str, xr.Dataset], quantity: str) -> tuple[np.ndarray, dict[str, np.ndarray]]:
@@ -200,6 +258,7 @@ def summary_lines(study: Study) -> list[str]:
         f"force balance: total vertical mount force ratio = engine_z ratio within {worst:.1e} "
         f"at every frequency (largest at {where:.4g} Hz)"
     )
+    lines.append(branches_line(study))
     return lines
 
 
@@ -236,6 +295,15 @@ def findings_record(study: Study) -> dict[str, Any]:
                          for k, v in balance.residual.items()},
     }  # fmt: skip
     record["findings_2_and_3_read_together"] = reading.text
+    record["coexisting_branches"] = {
+        "checked": study.branches is not None,
+        "method": "continuation from rest and from the decoupler stops (docs/periodic-orbits.md)",
+        "error": study.branches_error,
+        "points": [
+            {"mount_type": c.mount_type, "frequency_hz": c.frequency_hz, "orbits": c.orbits, "stable": c.stable}
+            for c in coexisting(study.branches)
+        ],
+    }
     return record
 
 

@@ -33,6 +33,28 @@ def _e(value: Any) -> str:
     return html.escape(str(value))
 
 
+def _branches(study: Any) -> list[str]:
+    """Coexisting periodic responses: the sweep again by continuation (docs/periodic-orbits.md)."""
+    from enginemount.analyses.reproduce import branches_line, coexisting
+
+    parts = [
+        "<h3>Coexisting periodic responses</h3>",
+        "<p>The figures show the response time marching reaches from rest. The same sweep by continuation "
+        "(shooting from rest and from the decoupler at each stop, continued over the whole band, stability from "
+        f"the Floquet multipliers) tells whether other periodic responses coexist with it: {_e(branches_line(study))}."
+        "</p>",
+    ]
+    found = coexisting(study.branches)
+    if found:
+        parts.append("<table><tr><th>mounts</th><th>road frequency [Hz]</th><th>orbits</th><th>stable</th></tr>")
+        for c in found:
+            parts.append(
+                f"<tr><td>{_e(c.mount_type)}</td><td>{c.frequency_hz:.4g}</td><td>{c.orbits}</td><td>{c.stable}</td></tr>"
+            )
+        parts.append("</table>")
+    return parts
+
+
 def render(study: Any, figures: dict[str, Any]) -> str:
     """The report as one HTML string."""
     parts = [
@@ -57,6 +79,7 @@ def render(study: Any, figures: dict[str, Any]) -> str:
     failures = study.sweep.attrs.get("failures", "")
     if failures:
         parts.append(f"<p class='notmet'>Points that failed (stored as missing):</p><pre>{_e(failures)}</pre>")
+    parts += _branches(study)
     parts.append("<h2>Time responses at 3000 rpm with the 5 mm road</h2>")
     for name in ("time_hydraulic", "time_rubber", "spectra"):
         parts.append(f"<img alt='{name}' src='data:image/png;base64,{_png(figures[name])}'>")
