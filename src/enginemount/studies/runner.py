@@ -181,9 +181,10 @@ def run_study(
                     finished.append((result, result.vehicle_file or None))
                     future.release()
                 store.write_many(finished)
-                computed += len(finished)
-                if progress is not None:
-                    progress(computed, len(pending))
+                for _ in finished:  # each design counted, also when several came in one batch
+                    computed += 1
+                    if progress is not None:
+                        progress(computed, len(pending))
     failures = store.failures()
     return StudySummary(
         total=len(designs.ids),
