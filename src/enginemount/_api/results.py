@@ -9,6 +9,7 @@ the command line writes (atomically: a failed write leaves no partial file). Ind
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,7 +24,39 @@ if TYPE_CHECKING:
     from enginemount.params.loading import ParameterSet
 
 
-class Result:
+class _Files(ABC):
+    """``to_netcdf`` and ``to_csv`` for a result with ``data``, ``csv_table()`` and ``written``."""
+
+    written: list[Path]
+
+    @property
+    @abstractmethod
+    def data(self) -> xr.Dataset:
+        """The result as an :class:`xarray.Dataset` (SI units, named in each variable's attributes)."""
+
+    @abstractmethod
+    def csv_table(self) -> tuple[list[str], list[dict[str, Any]]]:
+        """The CSV's columns and rows (what :meth:`to_csv` writes)."""
+
+    def to_netcdf(self, path: str | Path) -> Path:
+        """Write :attr:`data` as netCDF (atomically); returns the path."""
+        from enginemount.results.io import write_netcdf
+
+        written = write_netcdf(self.data, path)
+        self.written.append(written)
+        return written
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write the result's table (:meth:`csv_table`) as CSV (atomically); returns the path."""
+        from enginemount.results.io import write_csv
+
+        columns, rows = self.csv_table()
+        written = write_csv(path, columns, rows)
+        self.written.append(written)
+        return written
+
+
+class Result(_Files):
     """Base of the result objects: a Dataset with figures and files.
 
     Attributes
@@ -35,8 +68,13 @@ class Result:
     """
 
     def __init__(self, data: xr.Dataset) -> None:
-        self.data = data
+        self._data = data
         self.written: list[Path] = []
+
+    @property
+    def data(self) -> xr.Dataset:
+        """The result as an :class:`xarray.Dataset` (SI units, named in each variable's attributes)."""
+        return self._data
 
     def __getitem__(self, key: Any) -> Any:
         return self.data[key]
@@ -58,40 +96,20 @@ class Result:
     def _repr_html_(self) -> str:
         return str(self.data._repr_html_())
 
-    def to_netcdf(self, path: str | Path) -> Path:
-        """Write :attr:`data` as netCDF (atomically); returns the path."""
-        from enginemount.results.io import write_netcdf
-
-        written = write_netcdf(self.data, path)
-        self.written.append(written)
-        return written
-
-    def csv_table(self) -> tuple[list[str], list[dict[str, Any]]]:
-        """The CSV's columns and rows (what :meth:`to_csv` writes)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no CSV table")
-
-    def to_csv(self, path: str | Path) -> Path:
-        """Write the result's table as CSV (atomically); returns the path."""
-        from enginemount.results.io import write_csv
-
-        columns, rows = self.csv_table()
-        written = write_csv(path, columns, rows)
-        self.written.append(written)
-        return written
-
+    @abstractmethod
     def figures(self) -> dict[str, Figure]:
         """The standard figures by name (the PNG file stem the command line writes)."""
-        raise NotImplementedError(f"{type(self).__name__} defines no figures")
 
     def plot(self) -> Figure:
         """The result's main figure (a :class:`matplotlib.figure.Figure`, no pyplot state)."""
         return next(iter(self.figures().values()))
 
-    def save_figures(self, folder: str | Path) -> list[Path]:
-        """Write every figure of :meth:`figures` as ``<name>.png`` into ``folder``."""
+    def save_figures(self, folder: str | Path, figures: dict[str, Figure] | None = None) -> list[Path]:
+        """Write each figure (default: every one of :meth:`figures`) as ``<name>.png`` into ``folder``."""
         from enginemount.results.io import save_figure
 
-        paths = [save_figure(figure, Path(folder) / f"{name}.png") for name, figure in self.figures().items()]
+        chosen = self.figures() if figures is None else figures
+        paths = [save_figure(figure, Path(folder) / f"{name}.png") for name, figure in chosen.items()]
         self.written.extend(paths)
         return paths
 
@@ -125,12 +143,7 @@ class SweepResult(Result):
         (the command line's sweep folder); returns the paths."""
         folder = Path(folder)
         paths = [self.to_netcdf(folder / "sweep.nc"), self.to_csv(folder / "sweep.csv")]
-        from enginemount.results.io import save_figure
-
-        for name, figure in (self.figures() if figures is None else figures).items():
-            paths.append(save_figure(figure, folder / f"{name}.png"))
-        self.written.extend(paths[2:])
-        return paths
+        return paths + self.save_figures(folder, figures)
 
 
 class StiffnessResult(Result):
@@ -187,7 +200,7 @@ class TimeResponse(Result):
 
 
 @dataclass
-class ModesResult:
+class ModesResult(_Files):
     """Natural frequencies and modes of the full vehicle (:func:`modes`).
 
     Attributes
@@ -258,23 +271,6 @@ class ModesResult:
         from enginemount.analyses.modes import COLUMNS
 
         return list(COLUMNS), [m.row() for m in self.modes]
-
-    def to_csv(self, path: str | Path) -> Path:
-        """Write the modes table as CSV (atomically)."""
-        from enginemount.results.io import write_csv
-
-        columns, rows = self.csv_table()
-        written = write_csv(path, columns, rows)
-        self.written.append(written)
-        return written
-
-    def to_netcdf(self, path: str | Path) -> Path:
-        """Write :attr:`data` as netCDF (atomically)."""
-        from enginemount.results.io import write_netcdf
-
-        written = write_netcdf(self.data, path)
-        self.written.append(written)
-        return written
 
     def plot(self, kind: str = "undamped") -> Figure:
         """Kinetic-energy distribution of each mode of ``kind`` (stacked bars, one per DOF)."""
