@@ -102,12 +102,8 @@ def as_mount(
 
 
 def output_folder(out: str | Path, argument: str = "out") -> Path:
-    """The folder ``out`` names, created if missing (its parent must exist)."""
-    folder = Path(out)
-    if folder.exists() and not folder.is_dir():
-        raise InputError(f"{argument} = {str(out)!r}: exists and is not a folder")
-    parent = folder.parent  # "." for a bare name
-    if not parent.is_dir():
-        raise InputError(f"{argument} = {str(out)!r}: folder {str(parent)!r} does not exist")
-    folder.mkdir(exist_ok=True)
-    return folder
+    """The folder ``out`` names, created if missing, its parent existing and a file writable in it
+    (:func:`enginemount.results.io.output_folder`); errors name ``argument``."""
+    from enginemount.results.io import output_folder as made
+
+    return made(out, argument)

@@ -257,28 +257,10 @@ def check_outputs(outputs: Mapping[str, str | None]) -> None:
 
 
 def output_folder(out: str) -> Any:
-    """The folder ``out`` names, created if missing (its parent must exist)."""
-    from pathlib import Path
+    """The folder ``--out`` names, created if missing (its parent must exist)."""
+    from enginemount.results.io import output_folder as made
 
-    from enginemount.results.io import probe_folder, shown_path
-
-    if not out.strip():
-        raise InputError(f"--out = {out!r}: empty; give a folder")
-    if "\x00" in out:
-        raise InputError(f"--out = {shown_path(out)}: a folder name cannot hold a NUL character")
-    folder = Path(out)
-    try:
-        if folder.exists() and not folder.is_dir():
-            raise InputError(f"--out = {shown_path(out)}: exists and is not a folder")
-        parent = folder.parent if str(folder.parent) else Path(".")
-        if not parent.is_dir():
-            reason = "is not a folder" if parent.exists() else "does not exist"
-            raise InputError(f"--out = {shown_path(out)}: folder {shown_path(parent)} {reason}")
-        folder.mkdir(exist_ok=True)
-    except OSError as exc:  # not writable, a name too long for the file system, ...
-        raise InputError(f"--out = {shown_path(out)}: cannot make the folder ({exc.strerror or exc})") from None
-    probe_folder(folder, f"--out = {shown_path(out)}")
-    return folder
+    return made(out, "--out")
 
 
 def check_study_file(spec: str) -> None:

@@ -63,6 +63,30 @@ def probe_folder(folder: Path, what: str) -> None:
         os.unlink(name)
 
 
+def output_folder(out: str | Path, what: str) -> Path:
+    """The folder ``out`` names, created if missing (its parent must exist), with a file shown to
+    be writable in it; an InputError naming ``what`` (``--out``, ``out``) otherwise."""
+    from enginemount.errors import InputError
+
+    if not str(out).strip():
+        raise InputError(f"{what} = {str(out)!r}: empty; give a folder")
+    if "\x00" in str(out):
+        raise InputError(f"{what} = {shown_path(out)}: a folder name cannot hold a NUL character")
+    folder = Path(out)
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise InputError(f"{what} = {shown_path(out)}: exists and is not a folder")
+        parent = folder.parent  # "." for a bare name
+        if not parent.is_dir():
+            reason = "is not a folder" if parent.exists() else "does not exist"
+            raise InputError(f"{what} = {shown_path(out)}: folder {shown_path(parent)} {reason}")
+        folder.mkdir(exist_ok=True)
+    except OSError as exc:  # not writable, a name too long for the file system, ...
+        raise InputError(f"{what} = {shown_path(out)}: cannot make the folder ({exc.strerror or exc})") from None
+    probe_folder(folder, f"{what} = {shown_path(out)}")
+    return folder
+
+
 def _cut(name: str, size: int) -> str:
     """``name`` cut to at most ``size`` bytes of UTF-8 (a temporary file's name must stay within
     the file system's limit, 255 bytes, when the name itself is near it)."""
