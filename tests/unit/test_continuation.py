@@ -218,3 +218,48 @@ def test_a_non_finite_linearisation_ends_the_branch_cleanly() -> None:
     branch = ct.continue_branch(problem, np.array([0.3]), 0.1, 0.9, SETTINGS)
     assert branch.events[-1].kind == "failure"
     assert branch.points and all(p.parameter <= 0.3 + 0.1 for p in branch.points)
+
+
+def test_corrector_takes_a_known_residual_and_an_evaluator() -> None:
+    """``residual`` saves the first evaluation; ``evaluate`` replaces problem.residual, and its
+    last call is at the iterate returned (the rows keep that call's sampled orbit)."""
+    problem = logistic()
+    x0 = np.array([0.6])
+    calls: list[float] = []
+
+    def evaluate(x: np.ndarray, parameter: float) -> np.ndarray:
+        calls.append(float(x[0]))
+        return problem.residual(x, parameter)
+
+    first = problem.residual(x0, 2.8)
+    problem.residual_calls = 0
+    result = ct.correct(problem, x0, 2.8, SETTINGS, residual=first, evaluate=evaluate)
+    assert result.converged and result.x[0] == pytest.approx(1 - 1 / 2.8, abs=1e-12)
+    assert calls[0] != x0[0]  # the given residual was used, not recomputed
+    assert calls[-1] == result.x[0]
+    assert problem.residual_calls == len(calls)
+
+
+def test_a_corrector_limited_in_linearisations_fails_instead_of_refreshing() -> None:
+    """With max_linearisations 1 and a Jacobian that is no use (from far away), the corrector
+    stops with a message instead of computing more linearisations."""
+    problem = logistic()
+    far = problem.linearise(np.array([0.99]), 3.9)
+    problem.linearise_calls = 0
+    limited = ct.ContinuationSettings(tolerance=1e-11, max_linearisations=1, chord_ratio=0.01)
+    result = ct.correct(problem, np.array([0.1]), 2.8, limited, far)
+    assert not result.converged
+    assert problem.linearise_calls <= 1
+    assert "linearisations" in result.message or "grew" in result.message
+    free = ct.ContinuationSettings(tolerance=1e-11, chord_ratio=0.01)
+    unlimited = ct.correct(problem, np.array([0.1]), 2.8, free, far)
+    assert unlimited.converged and unlimited.linearisations > 1
+
+
+def test_branch_points_carry_their_slope_and_linearisation() -> None:
+    """dx/dlambda at each point of the fold map's upper branch x = sqrt(lambda) is 1 / (2 x)."""
+    branch = ct.continue_branch(fold_map(), np.array([1.0]), 1.0, 0.25, SETTINGS)
+    for point in branch.points:
+        assert point.linearisation is not None
+        assert point.slope is not None
+        assert point.slope[0] == pytest.approx(0.5 / point.x[0], rel=1e-6)

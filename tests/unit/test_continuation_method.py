@@ -113,3 +113,43 @@ def test_tables_and_plot_of_coexisting_branches() -> None:
     figure = plot_road_figure(data, "engine_z")
     dashed = [line for line in figure.axes[0].lines if line.get_linestyle() == "--" and "unstable" in line.get_label()]
     assert len(dashed) == 1
+
+
+def _road(kind: str):  # a road sweep of the default vehicle on one mount type
+    from enginemount.analyses.vehicle_sweeps import RoadSweep, SweepSettings
+    from enginemount.model import vehicle as vm
+    from enginemount.params.loading import load_vehicle
+
+    return RoadSweep({kind: vm.build_model(load_vehicle("paper").model, kind)}, SweepSettings(), 5e-3, "in-phase", None)
+
+
+def test_rubber_rows_are_the_affine_orbits_and_hydraulic_rows_are_shot() -> None:
+    """On rubber mounts the vehicle is affine: its rows come from the frequency domain, one
+    stable branch, and equal time marching to its tolerance (rtol 3e-5: the time route's
+    harmonics within 2e-5 of the largest, tests/validation/test_sweep_verification.py's scale).
+    On hydraulic mounts the method shoots (no affine rows)."""
+    method = ContinuationMethod()
+    rubber = _road("rubber")
+    points = [("rubber", f) for f in (1.2, 7.5, 16.0)]
+    rows = method.affine_rows(rubber, points)
+    assert rows is not None and sorted(rows) == [1.2, 7.5, 16.0]
+    for point, record in zip(points, method.solve(rubber, points), strict=True):
+        assert record.ok and record.branch == 0 and record.stable
+        assert len(record.orbits) == 1 and np.all(np.abs(record.orbits[0].multipliers) < 1)
+        marched = rubber.record(point, rubber.steady_state_run(point).run())
+        size = np.max(np.abs(marched.harmonics[:, 0]))
+        assert np.max(np.abs(record.harmonics[:, 0] - marched.harmonics[:, 0])) <= 2e-5 * size
+    assert method.affine_rows(_road("hydraulic"), [("hydraulic", 7.5)]) is None
+
+
+def test_threads_change_no_result() -> None:
+    """The starts and the rows are independent computations: on two threads the records are
+    those of one thread, exactly."""
+    hydraulic = _road("hydraulic")
+    points = [("hydraulic", f) for f in (9.0, 9.5, 10.0, 10.5)]
+    one = list(ContinuationMethod().with_workers(1).solve(hydraulic, points))
+    two = list(ContinuationMethod().with_workers(2).solve(hydraulic, points))
+    for a, b in zip(one, two, strict=True):
+        assert a.ok and b.ok
+        np.testing.assert_array_equal(a.harmonics, b.harmonics)
+        assert (a.branch, a.stable) == (b.branch, b.stable)

@@ -230,3 +230,32 @@ def test_too_many_hydraulic_mounts_is_a_clear_error() -> None:
     with pytest.raises(InputError, match=r"mounts: 19 hydraulic mounts; the compiled model takes at most 16"):
         vm.build_model(vehicle, "hydraulic")
     assert vm.build_model(vehicle, "rubber").index.n_states == 26
+
+
+@pytest.mark.parametrize("kind", ["hydraulic", "rubber"])
+def test_repacked_inputs_equal_a_full_pack(paper, kind: str) -> None:
+    """The sweeps repack only the inputs (repack_inputs) at each trial value of shooting: the
+    vector must be the full pack's, exactly, for sine roads (both phasings) and engine speeds."""
+    from enginemount.analyses.vehicle_sweeps import EngineSweep, RoadSweep, SweepSettings
+
+    model = vm.build_model(paper, kind)
+    sweeps = [
+        RoadSweep({kind: model}, SweepSettings(), 5e-3, "in-phase", None),
+        RoadSweep({kind: model}, SweepSettings(), 2e-3, "wheelbase-delay", 12.0),
+        EngineSweep({kind: model}, SweepSettings()),
+    ]
+    for sweep, values in zip(sweeps, ([3.0, 0.7, 21.4], [9.0, 1.5], [3000.0, 850.0, 6100.0]), strict=True):
+        for value in values:
+            point = (kind, value)
+            np.testing.assert_array_equal(sweep.parameters(point), sweep.steady_state_run(point).parameters)
+            assert sweep.period(point) == sweep.steady_state_run(point).period
+
+
+def test_repack_refuses_another_kind_of_input(paper) -> None:
+    model = vm.build_model(paper, "hydraulic")
+    sine = vm.SineInput(5e-3, 2.0, (0.0, 0.0, 0.0, 0.0))
+    road_packed = vm.pack(model, vm.Inputs(engine_speed=None, road=sine))
+    with pytest.raises(ValueError, match="engine"):
+        vm.repack_inputs(road_packed, model, vm.Inputs(engine_speed=300.0, road=sine))
+    with pytest.raises(ValueError, match="road"):
+        vm.repack_inputs(road_packed, model, vm.Inputs(engine_speed=None, road=None))

@@ -33,6 +33,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
@@ -40,6 +41,7 @@ import numpy as np
 
 from enginemount.analyses.points import Key, OrbitRow, PointRecord
 from enginemount.errors import SolverFailure
+from enginemount.solvers import affine
 from enginemount.solvers import continuation as cont
 from enginemount.solvers.periodic import NOT_CONVERGED, PeriodicResponse
 from enginemount.solvers.shooting import ForcedSystem, ShootingProblem, ShootingSettings
@@ -75,6 +77,11 @@ class ContinuationSource(Protocol):
 #: about six period maps on the vehicle (benchmarks/bench_periodic.py), so slower chord
 #: iterations are cheaper than refreshing it.
 CHORD_RATIO = 0.6
+#: A corrector that needs a third monodromy, or whose residual grows on a fresh one, gives up
+#: and the step is halved: on the default vehicle's 200-point road sweep (benchmarks/
+#: bench_periodic.py) failing steps near 1.5 and 10.4 Hz had spent up to ten monodromies each
+#: (147 monodromies over 45 points, 11.9 s); with this limit 127 over 65 points, 6.9 s.
+MAX_LINEARISATIONS = 2
 
 
 @dataclass(frozen=True)
@@ -91,7 +98,12 @@ class ContinuationSweepSettings:
     shooting: ShootingSettings = field(default_factory=lambda: ShootingSettings(rtol=3e-5, atol=3e-7))
     continuation: cont.ContinuationSettings = field(
         default_factory=lambda: cont.ContinuationSettings(
-            tolerance=1e-5, initial_step=0.05, max_step=0.5, chord_ratio=CHORD_RATIO, target_iterations=6
+            tolerance=1e-5,
+            initial_step=0.05,
+            max_step=0.5,
+            chord_ratio=CHORD_RATIO,
+            target_iterations=6,
+            max_linearisations=MAX_LINEARISATIONS,
         )
     )
     special_starts: bool = True
@@ -120,17 +132,23 @@ class ContinuationMethod:
     sequential: bool = True
     parallel: bool = True
     settings: ContinuationSweepSettings = field(default_factory=ContinuationSweepSettings)
+    #: Threads for the rows of a branch (:meth:`rows`); the sweep's scheduler sets it from its
+    #: ``workers`` when it runs the tasks in this process (:meth:`with_workers`).
+    workers: int = 1
 
     def solve(self, problem: ContinuationSource, points: Sequence[Key]) -> Iterator[PointRecord]:
         if not points:
             return
+        notes: list[str] = []
         try:
-            pieces, problem_s, notes = self.branches(problem, points)
+            rows = self.affine_rows(problem, points)
+            if rows is None:
+                pieces, shooting, notes = self.branches(problem, points)
+                rows = self.rows(problem, shooting, pieces, points)
         except Exception as exc:  # a broken start is every point's failure; the sweep goes on
             for _ in points:
                 yield PointRecord.failure(f"{type(exc).__name__}: {exc}")
             return
-        rows = self.rows(problem, problem_s, pieces, points)
         for point in points:
             mine = rows.get(problem.sweep_value(point), [])
             if not mine:
@@ -142,6 +160,35 @@ class ContinuationMethod:
             yield replace(
                 primary.record, branch=primary.branch, stable=primary.stable, orbits=tuple(r.orbit for r in mine)
             )
+
+    # ------------------------------------------------------------------ affine systems
+    def affine_rows(self, problem: ContinuationSource, points: Sequence[Key]) -> dict[float, list[_Row]] | None:
+        """The rows of a branch whose system is affine at every point (a vehicle on rubber
+        mounts), each the exact orbit of the frequency domain (:mod:`enginemount.solvers.affine`),
+        all on branch 0; None if the system is not affine at some point, or its forcing is not
+        resolved by the samples (then shooting and continuation solve it).
+
+        Such a system has one periodic orbit per value, its multipliers exp(lambda_i T) never
+        crossing the unit circle along the sweep: the branch from rest is the only branch, and
+        every start reaches it when it is stable."""
+        system = problem.forced_system(points)
+        samples = self.settings.shooting.samples_per_period
+        margin = self.settings.continuation.stability_margin
+        out: dict[float, list[_Row]] = {}
+        for point in points:
+            value = problem.sweep_value(point)
+            p, period = system.pack(value), system.period(value)
+            a = affine.state_matrix(system.rhs, system.jac, p, system.scale, period)
+            if a is None:
+                return None
+            orbit = affine.periodic_orbit(system.rhs, system.output, a, p, period, system.n_outputs, samples)
+            if orbit is None:
+                return None
+            record = problem.record(point, orbit.response)
+            stable = cont.is_stable(orbit.multipliers, margin)
+            row = OrbitRow(0, stable, record.harmonics, orbit.multipliers, record.spectrum)
+            out[value] = [_Row(0, stable, record, row, orbit.response.final_state)]
+        return out
 
     # ------------------------------------------------------------------ the branches
     def branches(
@@ -161,28 +208,40 @@ class ContinuationMethod:
             starts = starts[:1]
         curves: list[tuple[str, cont.Branch]] = []
         notes: list[str] = []
-        for point, begin, end in ends:
-            for name, state in starts:
-                label = f"{name} at {begin:g}"
-                found = self._start_orbit(problem, shooting, point, begin, state, s, notes, label)
-                if found is None:
-                    continue
-                x0, own = found
-                if any(self._on(c, x0, begin, s) for _, c in curves if c.period_multiple == own.multiple):
-                    continue
-                if low == high:
-                    lin = own.linearise(x0, begin)
-                    curve = cont.Branch(problem=own, period_multiple=own.multiple)
-                    curve.points.append(cont.BranchPoint(
-                        x0, begin, True, cont.is_stable(lin.multipliers, s.stability_margin), lin.multipliers,
-                        0.0, 0, 1))  # fmt: skip
-                else:
-                    curve = cont.continue_branch(own, x0, begin, end, s)
-                    curve.period_multiple = own.multiple
-                for event in curve.events_of("failure"):
-                    notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
-                curves.append((label, curve))
-                curves.extend(self._doubled(curve, label, low, high, s, notes))
+        jobs = [(point, begin, end, name, state) for point, begin, end in ends for name, state in starts]
+
+        def start(job: tuple[Key, float, float, str, np.ndarray]) -> tuple[Any, list[str]]:
+            point, begin, _, name, state = job
+            own: list[str] = []
+            return self._start_orbit(problem, shooting, point, begin, state, s, own, f"{name} at {begin:g}"), own
+
+        # the start orbits are independent time-marching runs: all at once, on the workers
+        if self.workers > 1 and len(jobs) > 1:
+            with ThreadPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
+                started = list(pool.map(start, jobs))
+        else:
+            started = [start(job) for job in jobs]
+        for (_, begin, end, name, _), (found, start_notes) in zip(jobs, started, strict=True):
+            label = f"{name} at {begin:g}"
+            notes.extend(start_notes)
+            if found is None:
+                continue
+            x0, own = found
+            if any(self._on(c, x0, begin, s) for _, c in curves if c.period_multiple == own.multiple):
+                continue
+            if low == high:
+                lin = own.linearise(x0, begin)
+                curve = cont.Branch(problem=own, period_multiple=own.multiple)
+                curve.points.append(cont.BranchPoint(
+                    x0, begin, True, cont.is_stable(lin.multipliers, s.stability_margin), lin.multipliers,
+                    0.0, 0, 1))  # fmt: skip
+            else:
+                curve = cont.continue_branch(own, x0, begin, end, s)
+                curve.period_multiple = own.multiple
+            for event in curve.events_of("failure"):
+                notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
+            curves.append((label, curve))
+            curves.extend(self._doubled(curve, label, low, high, s, notes))
         pieces: list[Piece] = []
         for label, curve in curves:
             pieces.extend(_cut(curve, label, len(pieces)))
@@ -248,50 +307,102 @@ class ContinuationMethod:
     ) -> dict[float, list[_Row]]:
         """The orbit of every piece at every requested value it spans, by value.
 
-        The start of a row is the piece's orbits interpolated at the value (a cubic through
-        the nearest continuation points, along the parameter: a piece is monotone in it); the
-        orbit is sampled from there, and that integration's own residual decides: within
-        ``row_tolerance`` the row is taken, otherwise it is corrected by Newton at the value
-        and sampled again (a chord Newton, on the last Jacobian of the piece)."""
+        The start of a row is the piece's orbit interpolated at the value: a cubic Hermite
+        interpolation between the two continuation points around it, from their states and
+        their slopes dx/dlambda (Lagrange through the four nearest points where a slope is
+        missing, near a fold). The orbit is sampled from there, and that integration's own
+        residual decides: within ``row_tolerance`` the row is taken, otherwise it is corrected
+        by a chord Newton at the value on the Jacobian of the nearer of those two points, each
+        iterate sampled (so the last sampled orbit is the row). Rows are independent of each
+        other and run on ``workers`` threads (the integrations release the GIL).
+        """
         by_value = {problem.sweep_value(p): p for p in points}
         s = replace(self.settings.continuation, stability=False)
+        tasks = [
+            (piece, value, point)
+            for piece in pieces
+            for value, point in sorted(by_value.items())
+            if float(np.min(piece.branch.parameters)) <= value <= float(np.max(piece.branch.parameters))
+        ]
+
+        def one(task: tuple[Piece, float, Key]) -> _Row | None:
+            piece, value, point = task
+            return self._row(problem, shooting, piece, value, point, s)
+
+        if self.workers > 1 and len(tasks) > 1:
+            with ThreadPoolExecutor(max_workers=min(self.workers, len(tasks))) as pool:
+                found = list(pool.map(one, tasks))
+        else:
+            found = [one(task) for task in tasks]
         out: dict[float, list[_Row]] = {}
-        for piece in pieces:
-            lam = piece.branch.parameters
-            states = piece.branch.states
-            low, high = float(np.min(lam)), float(np.max(lam))
-            lin: cont.Linearisation | None = None  # the last one of this piece, for the chord
-            for value, point in sorted(by_value.items(), reverse=bool(lam[-1] < lam[0])):
-                if not low <= value <= high:
-                    continue
-                x = _interpolate(lam, states, value)
-                own = piece.branch.problem if isinstance(piece.branch.problem, ShootingProblem) else shooting
-                try:
-                    response, residual = own.sampled(x, value)
-                    if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
-                        result: cont.CorrectorResult | None = cont.correct(own, x, value, s, lin)
-                        assert result is not None
-                        lin = result.linearisation or lin
-                        if not result.converged:
-                            result = _walk(own, piece, value, s)
-                        if result is None or not result.converged:
-                            continue
-                        x = result.x
-                        response, residual = own.sampled(x, value)
-                except SolverFailure:
-                    continue
-                record = problem.record(point, response)
-                if not record.ok:
-                    continue
-                orbit = OrbitRow(
-                    piece.number, piece.stable, record.harmonics, _multipliers(piece, value), record.spectrum
-                )
-                out.setdefault(value, []).append(
-                    _Row(piece.number, piece.stable, record, orbit, x * shooting.system.scale)
-                )
+        for (_, value, _), row in zip(tasks, found, strict=True):
+            if row is not None:
+                out.setdefault(value, []).append(row)
         for rows in out.values():
             rows.sort(key=lambda r: r.branch)
         return out
+
+    def _row(
+        self, problem: ContinuationSource, shooting: ShootingProblem, piece: Piece, value: float, point: Key,
+        s: cont.ContinuationSettings,
+    ) -> _Row | None:  # fmt: skip
+        """The row of one piece at one value (:meth:`rows`), or None if no orbit was found."""
+        own = piece.branch.problem if isinstance(piece.branch.problem, ShootingProblem) else shooting
+        x, lin = _start_of_row(piece.branch, value)
+        last: list[PeriodicResponse] = []
+
+        def sampled(x: np.ndarray, parameter: float) -> np.ndarray:
+            response, residual = own.sampled(x, parameter)
+            last[:] = [response]
+            return residual
+
+        try:
+            residual = sampled(x, value)
+            if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
+                result: cont.CorrectorResult | None = cont.correct(own, x, value, s, lin, residual, sampled)
+                assert result is not None
+                if not result.converged:
+                    result = _walk(own, piece, value, s)
+                    if result is None or not result.converged:
+                        return None
+                    sampled(result.x, value)
+                x = result.x
+        except SolverFailure:
+            return None
+        record = problem.record(point, last[0])
+        if not record.ok:
+            return None
+        orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, value), record.spectrum)
+        return _Row(piece.number, piece.stable, record, orbit, x * shooting.system.scale)
+
+    def with_workers(self, workers: int) -> ContinuationMethod:
+        """The method with ``workers`` threads for its rows (the sweep's scheduler sets it)."""
+        return replace(self, workers=max(1, int(workers)))
+
+
+def _start_of_row(branch: cont.Branch, value: float) -> tuple[np.ndarray, cont.Linearisation | None]:
+    """The interpolated orbit of a piece of a branch (monotone in the parameter) at ``value``
+    and the linearisation of the nearer of the two continuation points around it
+    (:meth:`ContinuationMethod.rows`)."""
+    points = branch.points
+    lam = branch.parameters
+    for i in range(len(points) - 1):
+        a, b = points[i], points[i + 1]
+        if min(a.parameter, b.parameter) <= value <= max(a.parameter, b.parameter):
+            break
+    else:
+        return _interpolate(lam, branch.states, value), points[0].linearisation if points else None
+    near, far = (a, b) if abs(value - a.parameter) <= abs(value - b.parameter) else (b, a)
+    lin = near.linearisation or far.linearisation
+    h = b.parameter - a.parameter
+    if h == 0.0:
+        return near.x.copy(), lin
+    if a.slope is None or b.slope is None:
+        return _interpolate(lam, branch.states, value), lin
+    tau = (value - a.parameter) / h
+    h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
+    h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
+    return h00 * a.x + h10 * h * a.slope + h01 * b.x + h11 * h * b.slope, lin
 
 
 def _walk(

@@ -24,6 +24,7 @@ it down.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Protocol
@@ -102,6 +103,11 @@ def run(
 
     if not tasks:
         return results
+    with_workers = getattr(method, "with_workers", None)
+    if executor is None and callable(with_workers):
+        # a method that runs threads inside a task (the continuation's rows) gets the sweep's
+        # workers; on a cluster each task keeps to its worker's one thread
+        method = with_workers(worker_count(workers, os.cpu_count() or 1))
     if not method.parallel:
         points = [p for task in tasks for p in task]
         for point, record in zip(points, method.solve(problem, points), strict=True):

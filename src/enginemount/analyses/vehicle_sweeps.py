@@ -95,6 +95,7 @@ class VehicleSweep(ABC):
     #: Columns of a record's harmonics: the integer multiples of the excitation frequency.
     harmonic_count: ClassVar[int] = 0
     _linear: dict[str, linear.LinearModel] = field(default_factory=dict, init=False, repr=False, compare=False)
+    _packed: dict[str, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def branches(self, x: np.ndarray) -> list[list[Key]]:
         """The points, one branch per mount type, x in the order given."""
@@ -128,6 +129,25 @@ class VehicleSweep(ABC):
     @abstractmethod
     def steady_state_run(self, point: Key) -> SteadyStateRun:
         """The time-marching run of ``point`` from rest (each sweep defines its excitation)."""
+
+    @abstractmethod
+    def inputs(self, point: Key) -> vm.Inputs:
+        """The excitation of ``point``."""
+
+    @abstractmethod
+    def period(self, point: Key) -> float:
+        """The excitation's period [s] at ``point``."""
+
+    def parameters(self, point: Key) -> np.ndarray:
+        """The packed parameter vector of ``point``: that of its steady-state run, made from the
+        first one packed for its mount type with only the inputs rewritten
+        (:func:`~enginemount.model.kernels.repack_inputs`), since shooting packs at every
+        trial value."""
+        kind = str(point[0])
+        base = self._packed.get(kind)
+        if base is None:
+            base = self._packed[kind] = vm.pack(self.models[kind], self.inputs(point))
+        return vm.repack_inputs(base, self.models[kind], self.inputs(point))
 
     # ---------------------------------------------------------------- for the continuation method
     def sweep_value(self, point: Key) -> float:
@@ -178,7 +198,7 @@ class _Packer:
     kind: str
 
     def __call__(self, value: float) -> np.ndarray:
-        return self.sweep.steady_state_run((self.kind, value)).parameters
+        return self.sweep.parameters((self.kind, value))
 
 
 @dataclass(frozen=True)
@@ -189,7 +209,7 @@ class _Period:
     kind: str
 
     def __call__(self, value: float) -> float:
-        return self.sweep.steady_state_run((self.kind, value)).period
+        return self.sweep.period((self.kind, value))
 
 
 def _subharmonics(response: PeriodicResponse, n_outputs: int) -> np.ndarray | None:
@@ -219,15 +239,22 @@ class RoadSweep(VehicleSweep):
         phases = road.wheelbase_delay_phases(model.corner_positions[:, 0], self.vehicle_speed, frequency)  # type: ignore[arg-type]
         return tuple(float(v) for v in phases)  # type: ignore[return-value]
 
+    def inputs(self, point: Key) -> vm.Inputs:
+        frequency = float(point[1])  # type: ignore[arg-type]
+        sine = vm.SineInput(self.amplitude, frequency, self.phases(self.models[str(point[0])], frequency))
+        return vm.Inputs(engine_speed=None, road=sine)
+
+    def period(self, point: Key) -> float:
+        return 1.0 / float(point[1])  # type: ignore[arg-type]
+
     def steady_state_run(self, point: Key) -> SteadyStateRun:
         kind, frequency = str(point[0]), float(point[1])  # type: ignore[arg-type]
         model = self.models[kind]
-        sine = vm.SineInput(self.amplitude, frequency, self.phases(model, frequency))
         omega = 2 * math.pi * frequency
         size = max(self.amplitude, 1e-5)
         return SteadyStateRun(
-            vm.rhs, vm.jac, vm.output, vm.pack(model, vm.Inputs(engine_speed=None, road=sine)),
-            np.zeros(model.index.n_states), 1.0 / frequency, len(vm.output_names(model)),
+            vm.rhs, vm.jac, vm.output, vm.pack(model, self.inputs(point)),
+            np.zeros(model.index.n_states), self.period(point), len(vm.output_names(model)),
             vm.state_scales(model, displacement=size, speed=size * omega), self.settings.steady_state, vm.N_DOF,
         )  # fmt: skip
 
@@ -254,12 +281,18 @@ class EngineSweep(VehicleSweep):
         """Crank speed [rad/s] of a point."""
         return float(point[1]) * math.pi / 30.0  # type: ignore[arg-type]
 
+    def inputs(self, point: Key) -> vm.Inputs:
+        return vm.Inputs(engine_speed=self.speed(point), road=None)
+
+    def period(self, point: Key) -> float:
+        return 2 * math.pi / self.speed(point)
+
     def steady_state_run(self, point: Key) -> SteadyStateRun:
         model = self.models[str(point[0])]
         speed = self.speed(point)
         return SteadyStateRun(
-            vm.rhs, vm.jac, vm.output, vm.pack(model, vm.Inputs(engine_speed=speed, road=None)),
-            np.zeros(model.index.n_states), 2 * math.pi / speed, len(vm.output_names(model)),
+            vm.rhs, vm.jac, vm.output, vm.pack(model, self.inputs(point)),
+            np.zeros(model.index.n_states), self.period(point), len(vm.output_names(model)),
             vm.state_scales(model, displacement=1e-4, speed=1e-4 * speed), self.settings.steady_state, vm.N_DOF,
         )  # fmt: skip
 

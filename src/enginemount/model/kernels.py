@@ -108,11 +108,7 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
             per_mount.append([kind.code, states.start, start + offset, stride, states.stop - states.start])
     add(H_GROUPS, np.concatenate([[len(groups)], np.ravel(groups)]))
     add(H_STATE_MOUNTS, np.ravel(per_mount) if per_mount else np.zeros(0))
-    gz = np.zeros((N_DOF, 4))
-    gv = np.zeros((N_DOF, 4))
-    for j in range(4):
-        gz[:, j] = minv[:, WHEELS[j]] * model.tire_stiffness[j]
-        gv[:, j] = minv[:, WHEELS[j]] * model.tire_damping[j]
+    gz, gv = _tire_gains(model, minv)
     add(H_ROAD_GZ, _columns(gz))
     add(H_ROAD_GV, _columns(gv))
     table = inputs.road
@@ -128,13 +124,7 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         )
     elif isinstance(table, SineInput):
         header[H_ROAD_MODE] = ROAD_SINE
-        # z_j = A sin(w t + phi_j): the tire forces are F_s sin(w t) + F_c cos(w t)
-        omega = 2 * math.pi * table.frequency
-        phases = np.array(table.phases)
-        a = table.amplitude
-        f_sin = a * (gz @ np.cos(phases) - omega * gv @ np.sin(phases))
-        f_cos = a * (gz @ np.sin(phases) + omega * gv @ np.cos(phases))
-        add(H_ROAD_SINE, np.concatenate([[a, omega], phases, _columns(np.column_stack([f_sin, f_cos])).ravel()]))
+        add(H_ROAD_SINE, _sine_block(gz, gv, table))
     add(H_ENGINE_GAIN, _columns(minv[:, 0:6]))
     header[H_ENGINE_ON] = 0.0 if inputs.engine_speed is None else 1.0
     header[H_OMEGA] = 0.0 if inputs.engine_speed is None else float(inputs.engine_speed)
@@ -147,6 +137,50 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         out_blocks.append(np.concatenate([m.local_kinematics.ravel(), k, c, m.axes.ravel(), [index]]))
     add(H_OUT_MOUNTS, np.concatenate(out_blocks))
     return np.concatenate([header, *blocks])
+
+
+def _tire_gains(model: VehicleModel, minv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """M^-1 times the tyre rates and dampings, one column per wheel (13 x 4 each)."""
+    gz = np.zeros((N_DOF, 4))
+    gv = np.zeros((N_DOF, 4))
+    for j in range(4):
+        gz[:, j] = minv[:, WHEELS[j]] * model.tire_stiffness[j]
+        gv[:, j] = minv[:, WHEELS[j]] * model.tire_damping[j]
+    return gz, gv
+
+
+def _sine_block(gz: np.ndarray, gv: np.ndarray, sine: SineInput) -> np.ndarray:
+    """The block of a sine road: A, w, the four phases, then the tyre forces' sin and cos columns."""
+    # z_j = A sin(w t + phi_j): the tire forces are F_s sin(w t) + F_c cos(w t)
+    omega = 2 * math.pi * sine.frequency
+    phases = np.array(sine.phases)
+    a = sine.amplitude
+    f_sin = a * (gz @ np.cos(phases) - omega * gv @ np.sin(phases))
+    f_cos = a * (gz @ np.sin(phases) + omega * gv @ np.cos(phases))
+    return np.concatenate([[a, omega], phases, _columns(np.column_stack([f_sin, f_cos])).ravel()])
+
+
+def repack_inputs(packed: np.ndarray, model: VehicleModel, inputs: Inputs) -> np.ndarray:
+    """:func:`pack` of ``model`` with other inputs, from a vector it packed with inputs of the
+    same kind (the same road kind, sine or none, and an engine speed or none): a copy with only
+    the sine road's block and the engine speed rewritten, so that a sweep does not repack the
+    model's matrices at every frequency. A change of kind (a road table, an engine switched on
+    or off) raises ValueError: it needs :func:`pack`.
+    """
+    road_mode = ROAD_SINE if isinstance(inputs.road, SineInput) else ROAD_NONE
+    if isinstance(inputs.road, road.RoadTable) or packed[H_ROAD_MODE] != road_mode:
+        raise ValueError("repack_inputs: the road's kind differs from the packed one's")
+    if packed[H_ENGINE_ON] != (0.0 if inputs.engine_speed is None else 1.0):
+        raise ValueError("repack_inputs: the engine is on in one and off in the other")
+    out = packed.copy()
+    if isinstance(inputs.road, SineInput):
+        gz, gv = _tire_gains(model, np.linalg.inv(model.mass))
+        block = _sine_block(gz, gv, inputs.road)
+        start = int(packed[H_ROAD_SINE])
+        out[start : start + block.size] = block
+    if inputs.engine_speed is not None:
+        out[H_OMEGA] = float(inputs.engine_speed)
+    return out
 
 
 @njit(cache=True, inline="always")

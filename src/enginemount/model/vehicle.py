@@ -43,6 +43,7 @@ from enginemount.model.kernels import (
     jac,
     output,
     pack,
+    repack_inputs,
     rhs,
 )
 from enginemount.model.linear import state_matrix as linearised_state_matrix
@@ -82,6 +83,7 @@ __all__ = [
     "output_names",
     "output_units",
     "pack",
+    "repack_inputs",
     "rhs",
     "state_scales",
     "static_equilibrium",

@@ -91,7 +91,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -128,6 +128,10 @@ class ContinuationSettings:
     tolerance: float = 1e-8  # max |R| (or max |Newton step|) at convergence
     max_iterations: int = 12  # Newton iterations per corrector
     chord_ratio: float = 0.3  # keep J while |R| falls by a factor below this per iteration
+    #: linearise calls one corrector may make (None: no limit); a corrector that needs more, or
+    #: whose residual grows after a step on a fresh J, fails at once, so the step is halved
+    #: sooner (each call costs a monodromy)
+    max_linearisations: int | None = None
     broyden: bool = True  # rank-1 updates between refreshes of J
     initial_step: float = 0.02  # arclength of the first step
     min_step: float = 1e-5
@@ -155,6 +159,11 @@ class BranchPoint:
     arclength: float
     iterations: int
     linearisations: int  # linearise calls spent on this point (corrector, stability, location)
+    #: dx/dlambda along the branch at the point (from the tangent), None near a fold (|t_mu| < 1e-3)
+    slope: np.ndarray | None = None
+    #: the linearisation the tangent came from (the point's own when ``stability``), for a chord
+    #: Newton near the point
+    linearisation: Linearisation | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -289,11 +298,15 @@ def _newton(
     settings: ContinuationSettings,
     linearisation: Linearisation | None,
     border: tuple[np.ndarray, np.ndarray, float] | None,
+    residual0: np.ndarray | None = None,
+    evaluate: Callable[[np.ndarray, float], np.ndarray] | None = None,
 ) -> CorrectorResult:
     """Chord/Broyden Newton on R(x, lambda) = 0, with the parameter fixed (border None) or free
     under the pseudo-arclength condition t . (u - u_p) = 0, u = (x, lambda / scale), border
-    (t, u_p, scale)."""
+    (t, u_p, scale). ``residual0``: R(x0) if known; ``evaluate``: computes R in place of
+    ``problem.residual`` (the iterate it was last called with is the one returned)."""
     n = problem.dimension
+    evaluate = evaluate or problem.residual
     x = np.array(x0, dtype=float)
     lam = float(parameter0)
     calls = 0
@@ -302,7 +315,7 @@ def _newton(
     solver: _Solver | None = None
 
     def equations(x: np.ndarray, lam: float) -> np.ndarray:
-        r = np.asarray(problem.residual(x, lam), dtype=float)
+        r = np.asarray(evaluate(x, lam), dtype=float)
         if border is None:
             return r
         t, up, scale = border
@@ -322,7 +335,7 @@ def _newton(
         return CorrectorResult(x, lam, converged, iterations, calls, norm, lin, current, message)
 
     try:
-        g = equations(x, lam)
+        g = equations(x, lam) if residual0 is None or border is not None else np.asarray(residual0, dtype=float)
     except SolverFailure as error:
         return result(False, 0, math.inf, str(error))
     norm = _norm(g)
@@ -336,11 +349,14 @@ def _newton(
         try:
             if refresh or solver is None:
                 if refresh or lin is None:
+                    if settings.max_linearisations is not None and calls >= settings.max_linearisations:
+                        return result(False, iteration, norm, f"more than {calls} linearisations needed")
                     lin = problem.linearise(x, lam)
                     calls += 1
                     current = True
                 solver = factor(lin)
                 refresh = False
+            fresh = current
             step = -solver.solve(g)
         except SolverFailure as error:
             return result(False, iteration, norm, str(error))
@@ -359,6 +375,8 @@ def _newton(
         new_norm = _norm(g_new)
         if not math.isfinite(new_norm) or new_norm > 1e4 * max(first, settings.tolerance):
             return result(False, iteration, new_norm, "Newton iteration diverged")
+        if fresh and settings.max_linearisations is not None and new_norm > norm:
+            return result(False, iteration, new_norm, "the residual grew after a Newton step on a fresh Jacobian")
         if _norm(step) <= settings.tolerance:
             return result(True, iteration, new_norm)
         if new_norm > settings.chord_ratio * norm:
@@ -377,11 +395,17 @@ def correct(
     parameter: float,
     settings: ContinuationSettings | None = None,
     linearisation: Linearisation | None = None,
+    residual: np.ndarray | None = None,
+    evaluate: Callable[[np.ndarray, float], np.ndarray] | None = None,
 ) -> CorrectorResult:
     """Newton (chord, Broyden) on R(x, parameter) = 0 at the fixed parameter, from x0.
 
-    ``linearisation``: a Jacobian to start with (one near x0 saves a linearise call)."""
-    return _newton(problem, x0, parameter, settings or ContinuationSettings(), linearisation, None)
+    ``linearisation``: a Jacobian to start with (one near x0 saves a linearise call);
+    ``residual``: R(x0, parameter) when the caller has it already; ``evaluate``: a function
+    computing R(x, parameter) in place of ``problem.residual`` (a shooting problem's sampled
+    orbit, say, so that the last evaluation is the returned orbit's; every evaluation after the
+    first is at the iterate returned next, so the last is at the result)."""
+    return _newton(problem, x0, parameter, settings or ContinuationSettings(), linearisation, None, residual, evaluate)
 
 
 # ----------------------------------------------------------------------------------- tangents, tests
@@ -471,11 +495,13 @@ class _Continuation:
             calls += 1
         assert lin is not None
         multipliers = lin.multipliers if result.current or self.settings.stability else None
+        tangent = _tangent(lin, self.scale, previous)
+        slope = tangent[:-1] / (tangent[-1] * self.scale) if abs(tangent[-1]) >= 1e-3 else None
         point = BranchPoint(
             result.x, result.parameter, True, is_stable(multipliers, self.settings.stability_margin),
-            multipliers, arclength, result.iterations, calls,
+            multipliers, arclength, result.iterations, calls, slope, lin,
         )  # fmt: skip
-        return _State(point, self.u_of(result.x, result.parameter), _tangent(lin, self.scale, previous), lin)
+        return _State(point, self.u_of(result.x, result.parameter), tangent, lin)
 
     def step(self, state: _State, h: float) -> CorrectorResult:
         up = state.u + h * state.tangent

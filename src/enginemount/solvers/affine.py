@@ -1,0 +1,130 @@
+r"""Periodic orbits of an affine periodically forced system, exactly, in the frequency domain.
+
+A system whose right-hand side is affine in the state, y' = A y + b(t) with A constant and b of
+period T (a vehicle on rubber mounts under a sine road: docs/model.md §7, §13), has exactly one
+periodic orbit of period T when no Floquet multiplier exp(lambda_i T) equals 1 (lambda_i the
+eigenvalues of A), and it is found without iteration: with y(t) = sum_k Y_k exp(i k w t) and
+the forcing's coefficients B_k, w = 2 pi / T,
+
+    (i k w I - A) Y_k = B_k,
+
+harmonic balance that is exact for such a system, since A mixes no harmonics. Its Floquet
+multipliers are mu_i = exp(lambda_i T), so the orbit is stable iff every Re lambda_i < 0,
+whatever T; along a sweep in the forcing frequency or amplitude none crosses the unit circle,
+so there are no folds, period doublings or Neimark-Sacker points, and every start converges
+to the same orbit when it is stable (docs/periodic-orbits.md, "Affine systems").
+
+The forcing b(t) = f(t, 0) is sampled at N equal steps over the period and transformed; the
+result is exact when b has no harmonic at or above N/2 (a sine road has only the first), which
+:func:`periodic_orbit` checks: harmonics within the top quarter of the band above 1e-12 of the
+largest mean that b is not resolved, and None is returned (the caller falls back to shooting).
+
+Affinity is a property of the right-hand side, checked, not assumed (:func:`state_matrix`):
+the Jacobian at random states and times (of the size of the state scales) must equal the one at
+rest to round-off, and f(t, y) - f(t, 0) must equal A y.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from enginemount.solvers.periodic import PeriodicResponse
+
+#: Relative agreement (to the largest entry) that counts as equal in the affinity checks: a few
+#: hundred round-offs of the matrices' products.
+AFFINE_TOLERANCE = 1e-10
+
+
+def state_matrix(
+    rhs: Callable[..., Any], jac: Callable[..., Any], p: np.ndarray, scale: np.ndarray, period: float,
+    samples: int = 8,
+) -> np.ndarray | None:  # fmt: skip
+    """The constant matrix A of y' = A y + b(t) if the system is affine, else None.
+
+    The Jacobian at rest at t = 0 is A; the system is affine if, at ``samples`` random states
+    (normal, 0.5 of ``scale``, and 50 times that) and times within the period, the Jacobian
+    equals A and f(t, y) - f(t, 0) equals A y, each to :data:`AFFINE_TOLERANCE` of the largest
+    term."""
+    n = scale.shape[0]
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    a = np.empty((n, n))
+    jac(0.0, np.zeros(n), p, a)
+    if not np.all(np.isfinite(a)):
+        return None
+    rng = np.random.default_rng(7)
+    j = np.empty((n, n))
+    f = np.empty(n)
+    f0 = np.empty(n)
+    for k in range(samples):
+        size = 0.5 if k % 2 == 0 else 25.0
+        y = np.ascontiguousarray(rng.normal(size=n) * size * scale)
+        t = float(rng.uniform(0.0, period))
+        jac(t, y, p, j)
+        if not np.all(np.abs(j - a) <= AFFINE_TOLERANCE * max(float(np.max(np.abs(a))), 1e-300)):
+            return None
+        rhs(t, y, p, f)
+        rhs(t, np.zeros(n), p, f0)
+        terms = np.abs(a) @ np.abs(y) + np.abs(f0)
+        if not np.all(np.abs(f - f0 - a @ y) <= AFFINE_TOLERANCE * max(float(np.max(terms)), 1e-300)):
+            return None
+    return a
+
+
+@dataclass(frozen=True)
+class AffineOrbit:
+    """The periodic orbit of an affine system: sampled as a time-marching run reports it, and
+    its Floquet multipliers exp(lambda_i T)."""
+
+    response: PeriodicResponse
+    multipliers: np.ndarray
+
+
+def periodic_orbit(
+    rhs: Callable[..., Any], output: Callable[..., Any], a: np.ndarray, p: np.ndarray, period: float,
+    n_outputs: int, samples: int,
+) -> AffineOrbit | None:  # fmt: skip
+    """The orbit of y' = A y + b(t), b(t) = f(t, 0), over one period from t = 0, at ``samples``
+    equal steps (a power of two), or None when b is not resolved by them or a multiplier is 1
+    (no unique orbit). Module docstring."""
+    n = a.shape[0]
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    times = np.arange(samples) * (period / samples)
+    forcing = np.empty((samples, n))
+    zero = np.zeros(n)
+    row = np.empty(n)
+    for s, t in enumerate(times):
+        rhs(float(t), zero, p, row)
+        forcing[s] = row
+    coefficients = np.fft.fft(forcing, axis=0) / samples  # b(t) = sum_k B_k exp(i k w t)
+    magnitude = np.max(np.abs(coefficients), axis=1)
+    top = magnitude[samples // 2 - samples // 8 : samples // 2 + samples // 8 + 1]
+    if np.max(top) > 1e-12 * max(float(np.max(magnitude)), 1e-300):
+        return None
+    eigenvalues = np.linalg.eigvals(a)
+    multipliers = np.exp(eigenvalues * period)
+    if np.any(np.abs(multipliers - 1.0) <= 1e-12):
+        return None
+    omega = 2.0 * np.pi / period
+    wavenumbers = np.fft.fftfreq(samples, d=1.0 / samples)
+    y_k = np.empty_like(coefficients)
+    eye = np.eye(n)
+    for k, number in enumerate(wavenumbers):
+        if not np.any(coefficients[k]):
+            y_k[k] = 0.0
+            continue
+        y_k[k] = np.linalg.solve(1j * number * omega * eye - a, coefficients[k])
+    states = np.ascontiguousarray(np.real(np.fft.ifft(y_k * samples, axis=0)))
+    outputs = np.empty((samples, n_outputs))
+    out = np.empty(n_outputs)
+    for s, t in enumerate(times):
+        output(float(t), np.ascontiguousarray(states[s]), p, out)
+        outputs[s] = out
+    response = PeriodicResponse(
+        time=times, outputs=outputs, states=states, final_state=states[0].copy(), periods=1, period_multiple=1,
+        window_periods=1, converged=True, change=0.0, estimate=0.0, status=0, steps=0, rejected=0, rhs_calls=samples,
+    )  # fmt: skip
+    return AffineOrbit(response, multipliers)

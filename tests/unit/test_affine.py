@@ -1,0 +1,88 @@
+"""Exact periodic orbits of affine systems (solvers/affine.py) against closed forms.
+
+The linear oscillator x'' + 2 zeta w0 x' + w0^2 x = F cos(w t) has the periodic orbit
+x = Re(X exp(i w t)), X = F / (w0^2 - w^2 + 2 i zeta w0 w), and Floquet multipliers
+exp(lambda T) with lambda the roots of s^2 + 2 zeta w0 s + w0^2. The frequency-domain solve is
+exact up to round-off, so the tolerances are a thousand round-offs of the amplitude.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from enginemount.model import linear
+from enginemount.model import vehicle as vm
+from enginemount.params.loading import load_vehicle
+from enginemount.solvers import affine
+from enginemount.solvers import reference_systems as rs
+
+ZETA, W0, FORCE = 0.05, 2.0, 0.7
+
+
+def _orbit(system: rs.ReferenceSystem, value: float, samples: int = 64) -> affine.AffineOrbit | None:
+    p, period = system.pack(value), system.period(value)
+    a = affine.state_matrix(system.rhs, system.jac, p, system.scale, period)
+    assert a is not None
+    return affine.periodic_orbit(system.rhs, system.output, a, p, period, system.n_outputs, samples)
+
+
+@pytest.mark.parametrize("w", [0.5, 1.9, 2.0, 3.7])
+def test_linear_oscillator_orbit_and_multipliers_are_the_closed_form(w: float) -> None:
+    orbit = _orbit(rs.duffing_oscillator(ZETA, W0, 0.0, FORCE), w)
+    assert orbit is not None
+    x = FORCE / (W0**2 - w**2 + 2j * ZETA * W0 * w)
+    t = orbit.response.time
+    exact_x = np.real(x * np.exp(1j * w * t))
+    np.testing.assert_allclose(orbit.response.outputs[:, 0], exact_x, rtol=0, atol=1e-13 * abs(x))
+    np.testing.assert_allclose(
+        orbit.response.outputs[:, 1], np.real(1j * w * x * np.exp(1j * w * t)), rtol=0, atol=1e-13 * abs(w * x)
+    )
+    np.testing.assert_allclose(orbit.response.harmonics(1)[0, 0], x, rtol=1e-12)
+    period = 2 * math.pi / w
+    exact = np.exp(np.roots([1.0, 2 * ZETA * W0, W0**2]) * period)
+    np.testing.assert_allclose(np.sort_complex(orbit.multipliers), np.sort_complex(exact), rtol=1e-12)
+    assert np.all(np.abs(orbit.multipliers) < 1.0)
+    np.testing.assert_array_equal(orbit.response.final_state, orbit.response.states[0])
+
+
+def test_a_nonlinear_system_is_not_affine() -> None:
+    system = rs.duffing_oscillator(ZETA, W0, 0.3, FORCE)
+    p = system.pack(1.0)
+    assert affine.state_matrix(system.rhs, system.jac, p, system.scale, system.period(1.0)) is None
+
+
+def test_the_vehicle_is_affine_on_rubber_mounts_only() -> None:
+    """On rubber mounts A is the linear model's state matrix; on hydraulic mounts (turbulent
+    resistances, the flow stop) the right-hand side is not affine."""
+    paper = load_vehicle("paper").model
+    for kind in ("rubber", "hydraulic"):
+        model = vm.build_model(paper, kind)
+        p = vm.pack(model, vm.Inputs(engine_speed=None, road=vm.SineInput(5e-3, 4.0, (0.0, 0.0, 0.0, 0.0))))
+        scale = vm.state_scales(model, displacement=5e-3, speed=5e-3 * 8 * math.pi)
+        a = affine.state_matrix(vm.rhs, vm.jac, p, scale, 0.25)
+        if kind == "hydraulic":
+            assert a is None
+            continue
+        assert a is not None
+        reference = linear.linearise(model).a
+        np.testing.assert_allclose(a, reference, rtol=0, atol=1e-12 * np.max(np.abs(reference)))
+
+
+def test_a_forcing_the_samples_do_not_resolve_is_refused() -> None:
+    """Forcing at the 30th harmonic of the period, sampled 64 times: in the top quarter of the band."""
+    base = rs.duffing_oscillator(ZETA, W0, 0.0, FORCE)
+    system = rs.ReferenceSystem(
+        base.rhs, base.jac, base.output, lambda w: np.array([2 * ZETA * W0, W0**2, 0.0, FORCE, 30 * w]),
+        lambda w: 2 * math.pi / w, base.scale, 1, 2,
+    )  # fmt: skip
+    assert _orbit(system, 1.0, 64) is None
+    assert _orbit(system, 1.0, 256) is not None
+
+
+def test_no_unique_orbit_when_a_multiplier_is_one() -> None:
+    """A free mass (no spring) has the eigenvalue 0: a family of orbits, so None."""
+    system = rs.duffing(0.1, 0.0, 0.0, FORCE)
+    assert _orbit(system, 1.0) is None
