@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+import pytest
 
 from enginemount.analyses.continuation_method import ContinuationMethod, ContinuationSweepSettings
 from enginemount.analyses.methods import SteadyStateRun
@@ -147,9 +148,65 @@ def test_threads_change_no_result() -> None:
     those of one thread, exactly."""
     hydraulic = _road("hydraulic")
     points = [("hydraulic", f) for f in (9.0, 9.5, 10.0, 10.5)]
-    one = list(ContinuationMethod().with_workers(1).solve(hydraulic, points))
-    two = list(ContinuationMethod().with_workers(2).solve(hydraulic, points))
+    split = ContinuationSweepSettings(split_points=2)  # the halves too
+    one = list(ContinuationMethod(settings=split).with_workers(1).solve(hydraulic, points))
+    two = list(ContinuationMethod(settings=split).with_workers(2).solve(hydraulic, points))
     for a, b in zip(one, two, strict=True):
         assert a.ok and b.ok
         np.testing.assert_array_equal(a.harmonics, b.harmonics)
         assert (a.branch, a.stable) == (b.branch, b.stable)
+
+
+@dataclass(frozen=True)
+class Hardening:
+    """x'' + 0.1 x' + x + x^3 = 0.3 cos(w t) swept in w [rad/s]: three orbits between the folds
+    at 1.32 and 1.77 (reference_systems.duffing_folds), so rest at the middle of 0.8-2.4 may
+    reach another orbit than the curve from 0.8 arrives on."""
+
+    def system(self) -> rs.ReferenceSystem:
+        return rs.duffing_oscillator(0.05, 1.0, 1.0, 0.3)
+
+    def forced_system(self, points: Sequence[Key]) -> rs.ReferenceSystem:
+        return self.system()
+
+    def sweep_value(self, point: Key) -> float:
+        return float(point[1])  # type: ignore[arg-type]
+
+    def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
+        return [("rest", np.zeros(2))]
+
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        system, w = self.system(), self.sweep_value(point)
+        settings = SteadyStateSettings(rtol=1e-9, atol=1e-11, max_periods=max_periods)
+        return SteadyStateRun(
+            system.rhs, system.jac, system.output, system.pack(w), state, 2 * math.pi / w, 2, system.scale, settings, 1
+        ).run()
+
+    def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
+        ok = response.status == 0
+        return PointRecord(ok, "", response.periods, response.period_multiple, response.steps, response.harmonics(1))
+
+
+def test_the_halves_give_the_orbits_of_one_continuation() -> None:
+    """Continued in two halves from rest at the ends and in the middle, the sweep has the
+    orbits (amplitude and stability) of the curve continued across it from the low end, three
+    in the fold region; each to the Newton tolerance (1e-9 on the scaled state)."""
+    source = Hardening()
+    points = [("duffing", float(w)) for w in np.linspace(0.8, 2.4, 12)]
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
+        start_periods=200, special_starts=False, row_tolerance=1e-9,
+    )  # fmt: skip
+    whole = list(ContinuationMethod(settings=replace(settings, split_points=10**6)).solve(source, points))
+    halves = list(ContinuationMethod(settings=replace(settings, split_points=2), workers=2).solve(source, points))
+    assert max(len(r.orbits) for r in whole) == 3
+    for a, b in zip(whole, halves, strict=True):
+        assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
+
+        def key(o: object) -> float:
+            return float(abs(o.harmonics[0, 0]))  # type: ignore[attr-defined]
+
+        for oa, ob in zip(sorted(a.orbits, key=key), sorted(b.orbits, key=key), strict=True):
+            assert key(oa) == pytest.approx(key(ob), rel=1e-6)
+            assert oa.stable == ob.stable

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
@@ -111,6 +111,9 @@ class ContinuationSweepSettings:
     row_tolerance: float = 1e-5
     #: Forcing periods time-marched from a start state before Newton takes over.
     start_periods: int = 40
+    #: From this many points on, the orbit from rest in the middle of the interval is a start
+    #: too, and the two halves are continued at once (on two workers).
+    split_points: int = 32
 
 
 @dataclass(frozen=True)
@@ -209,6 +212,10 @@ class ContinuationMethod:
         curves: list[tuple[str, cont.Branch]] = []
         notes: list[str] = []
         jobs = [(point, begin, end, name, state) for point, begin, end in ends for name, state in starts]
+        middle = 0.5 * (low + high)
+        split = low != high and len(points) >= self.settings.split_points
+        if split:  # rest in the middle too: the two halves are continued at once (module docstring)
+            jobs.append((_at(ends[0][0], middle), middle, high, starts[0][0], starts[0][1]))
 
         def start(job: tuple[Key, float, float, str, np.ndarray]) -> tuple[Any, list[str]]:
             point, begin, _, name, state = job
@@ -216,18 +223,30 @@ class ContinuationMethod:
             return self._start_orbit(problem, shooting, point, begin, state, s, own, f"{name} at {begin:g}"), own
 
         # the start orbits are independent time-marching runs: all at once, on the workers
-        if self.workers > 1 and len(jobs) > 1:
-            with ThreadPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
-                started = list(pool.map(start, jobs))
-        else:
-            started = [start(job) for job in jobs]
-        for (_, begin, end, name, _), (found, start_notes) in zip(jobs, started, strict=True):
+        started = self._map(start, jobs)
+        given: list[tuple[str, cont.Branch]] | None = None
+        if split and started[0][0] is not None and started[-1][0] is not None:
+            given = self._halves(started[0][0], started[-1][0], low, middle, high, s, starts[0][0])
+
+        def add(label: str, curve: cont.Branch) -> None:
+            for event in curve.events_of("failure"):
+                notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
+            curves.append((label, curve))
+            curves.extend(self._doubled(curve, label, low, high, s, notes))
+
+        for i, ((_, begin, end, name, _), (found, start_notes)) in enumerate(zip(jobs, started, strict=True)):
+            if split and i == len(jobs) - 1:
+                break  # the middle start: its curve came with the first, or it is dropped
             label = f"{name} at {begin:g}"
             notes.extend(start_notes)
             if found is None:
                 continue
             x0, own = found
             if any(self._on(c, x0, begin, s) for _, c in curves if c.period_multiple == own.multiple):
+                continue
+            if i == 0 and given is not None:
+                for given_label, curve in given:
+                    add(given_label, curve)
                 continue
             if low == high:
                 lin = own.linearise(x0, begin)
@@ -238,14 +257,49 @@ class ContinuationMethod:
             else:
                 curve = cont.continue_branch(own, x0, begin, end, s)
                 curve.period_multiple = own.multiple
-            for event in curve.events_of("failure"):
-                notes.append(f"the branch from {label} ended at {event.parameter:g}: {event.message}")
-            curves.append((label, curve))
-            curves.extend(self._doubled(curve, label, low, high, s, notes))
+            add(label, curve)
         pieces: list[Piece] = []
         for label, curve in curves:
             pieces.extend(_cut(curve, label, len(pieces)))
         return pieces, shooting, notes
+
+    def _map(self, function: Callable[[Any], Any], jobs: Sequence[Any]) -> list[Any]:
+        """``function`` of every job, on ``workers`` threads (the integrations release the GIL)."""
+        if self.workers > 1 and len(jobs) > 1:
+            with ThreadPoolExecutor(max_workers=min(self.workers, len(jobs))) as pool:
+                return list(pool.map(function, jobs))
+        return [function(job) for job in jobs]
+
+    def _halves(
+        self, first: tuple[np.ndarray, ShootingProblem], second: tuple[np.ndarray, ShootingProblem], low: float,
+        middle: float, high: float, s: cont.ContinuationSettings, name: str,
+    ) -> list[tuple[str, cont.Branch]]:  # fmt: skip
+        """The curve of the orbit from rest at ``low``, continued up to ``middle``, and that of the
+        orbit from rest at ``middle`` continued up to ``high``, at once: one curve, joined at
+        ``middle``, when the first arrives there on the second's orbit. Otherwise the first goes
+        on from ``middle`` within the whole interval (the curve it would have been continued
+        across it alone), and the start in the middle is dropped (it is no end's start)."""
+
+        def go(job: tuple[ShootingProblem, np.ndarray, float, float], within: bool = False) -> cont.Branch:
+            problem, x, begin, end = job
+            curve = cont.continue_branch(problem, x, begin, end, s, (low, high) if within else None)
+            curve.period_multiple = problem.multiple
+            return curve
+
+        (x_low, own_low), (x_mid, own_mid) = first, second
+        label = f"{name} at {low:g}"
+        if own_low.multiple != own_mid.multiple:
+            return [(label, go((own_low, x_low, low, high)))]
+        lower, upper = self._map(go, [(own_low, x_low, low, middle), (own_mid, x_mid, middle, high)])
+        reached = bool(lower.points) and lower.points[-1].parameter == middle
+        if not reached:
+            return [(label, lower)]
+        tolerance = max(1e3 * s.tolerance, 1e-4)  # that of _on
+        begun = bool(upper.points) and upper.points[0].parameter == middle
+        if begun and float(np.max(np.abs(lower.points[-1].x - upper.points[0].x))) <= tolerance:
+            return [(label, cont.concatenate(lower, upper))]
+        onwards = go((own_low, lower.points[-1].x, middle, high), within=True)
+        return [(label, cont.concatenate(lower, onwards))]
 
     @staticmethod
     def _doubled(

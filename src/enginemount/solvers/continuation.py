@@ -474,13 +474,16 @@ class _State:
 
 
 class _Continuation:
-    def __init__(self, problem: ContinuationProblem, start: float, stop: float, settings: ContinuationSettings) -> None:
+    def __init__(
+        self, problem: ContinuationProblem, start: float, stop: float, settings: ContinuationSettings,
+        interval: tuple[float, float] | None = None,
+    ) -> None:  # fmt: skip
         self.problem = problem
         self.settings = settings
         self.start = float(start)
         self.stop = float(stop)
         self.scale = settings.parameter_scale or abs(stop - start) or 1.0
-        self.low, self.high = min(start, stop), max(start, stop)
+        self.low, self.high = interval if interval is not None else (min(start, stop), max(start, stop))
         self.branch = Branch(problem=problem)
 
     def u_of(self, x: np.ndarray, parameter: float) -> np.ndarray:
@@ -703,13 +706,51 @@ def continue_branch(
     start: float,
     stop: float,
     settings: ContinuationSettings | None = None,
+    interval: tuple[float, float] | None = None,
 ) -> Branch:
     """Continue the orbit through ``x0`` (an initial guess, corrected at ``start``) from the
     parameter ``start`` towards ``stop``, along the branch through folds, until it reaches
-    ``stop`` exactly, returns to ``start``, fails or has ``max_points`` points."""
+    ``stop`` exactly, returns to ``start``, fails or has ``max_points`` points.
+
+    ``interval`` (low, high), containing ``start`` and ``stop``: the branch ends where it leaves
+    this interval instead (at the end it crosses), so that a curve continued from inside it
+    (from the middle, where another continuation arrived) may return past its start."""
     if not math.isfinite(start) or not math.isfinite(stop) or start == stop:
         raise InputError(f"continuation interval [{start}, {stop}]: give two different finite values")
-    return _Continuation(problem, start, stop, settings or ContinuationSettings()).run(np.asarray(x0, dtype=float))
+    if interval is not None and not (interval[0] <= min(start, stop) and max(start, stop) <= interval[1]):
+        raise InputError(f"continuation interval {interval}: must contain {start} and {stop}")
+    work = _Continuation(problem, start, stop, settings or ContinuationSettings(), interval)
+    return work.run(np.asarray(x0, dtype=float))
+
+
+def concatenate(first: Branch, second: Branch, reverse: bool = False) -> Branch:
+    """One branch: ``first``'s points, then ``second``'s (in reverse order with ``reverse``),
+    the second's point at the junction dropped when it is at first's last parameter (the same
+    orbit, continued to or from there by either part).
+
+    The parts must be one curve meeting at first's last point: each part's events were located
+    on its own segments, so the junction needs no check of its own. The second's events and
+    arclengths are renumbered onto the joined branch (an event at a dropped point names the
+    first's last point).
+    """
+    if not first.points or not second.points:
+        raise InputError("concatenate: both branches need points")
+    points = list(reversed(second.points)) if reverse else list(second.points)
+    if reverse:
+        total = second.points[-1].arclength
+        points = [replace(q, arclength=total - q.arclength) for q in points]
+    drop = 1 if points[0].parameter == first.points[-1].parameter else 0
+    offset = first.points[-1].arclength - points[0].arclength
+    base = len(first.points) - drop
+    last = len(second.points) - 1
+    events = list(first.events)
+    for event in second.events:
+        index = last - event.index if reverse else event.index
+        events.append(replace(event, index=max(base + index, len(first.points) - 1)))
+    return Branch(
+        points=[*first.points, *(replace(q, arclength=q.arclength + offset) for q in points[drop:])],
+        events=events, period_multiple=first.period_multiple, problem=first.problem,
+    )  # fmt: skip
 
 
 def switch_period_doubling(
