@@ -22,6 +22,14 @@ continuation (:mod:`enginemount.solvers.continuation`), docs/periodic-orbits.md:
    Newton at that value (a true orbit, not an interpolation) and sampled over its period for
    its harmonics, with the branch's number and stability.
 
+The starts and the rows are independent computations and run on ``workers`` threads (the
+sweep's scheduler sets them, :meth:`ContinuationMethod.with_workers`); from
+``split_points`` requested points on, rest in the middle of the interval is a start too and
+the two halves are continued at once (:meth:`ContinuationMethod._halves`). A branch whose
+system is affine (a vehicle on rubber mounts) has one orbit per value, computed exactly in the
+frequency domain (:meth:`ContinuationMethod.affine_rows`, :mod:`enginemount.solvers.affine`).
+docs/periodic-orbits.md, "The continuation method of the sweeps".
+
 A point's record (:class:`~enginemount.analyses.points.PointRecord`) is the orbit a sweep
 *up* sees: the stable row on the lowest-numbered branch spanning it (or the lowest-numbered
 row if none is stable), with all rows in ``orbits``. A requested value no branch reaches is a
