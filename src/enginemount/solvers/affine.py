@@ -12,7 +12,8 @@ harmonic balance that is exact for such a system, since A mixes no harmonics. It
 multipliers are mu_i = exp(lambda_i T), so the orbit is stable iff every Re lambda_i < 0,
 whatever T; along a sweep in the forcing frequency or amplitude none crosses the unit circle,
 so there are no folds, period doublings or Neimark-Sacker points, and every start converges
-to the same orbit when it is stable (docs/periodic-orbits.md, "Affine systems").
+to the same orbit when it is stable (docs/periodic-orbits.md, "The continuation method of the
+sweeps").
 
 The forcing b(t) = f(t, 0) is sampled at N equal steps over the period and transformed; the
 result is exact when b has no harmonic at or above N/2 (a sine road has only the first), which
