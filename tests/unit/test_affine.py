@@ -86,3 +86,46 @@ def test_no_unique_orbit_when_a_multiplier_is_one() -> None:
     """A free mass (no spring) has the eigenvalue 0: a family of orbits, so None."""
     system = rs.duffing(0.1, 0.0, 0.0, FORCE)
     assert _orbit(system, 1.0) is None
+
+
+def test_a_constant_jacobian_that_does_not_match_the_right_hand_side_is_not_affine() -> None:
+    """The hardening Duffing oscillator with a Jacobian that leaves out the cubic term: the
+    Jacobian is constant, but f(t, y) - f(t, 0) is not A y."""
+    base = rs.duffing_oscillator(ZETA, W0, 0.3, FORCE)
+
+    def linear_part(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
+        jacobian[:, :] = [[0.0, 1.0], [-p[rs.P_STIFFNESS], -p[rs.P_DAMPING]]]
+
+    p = base.pack(1.0)
+    assert affine.state_matrix(base.rhs, base.jac, p, base.scale, base.period(1.0)) is None
+    assert affine.state_matrix(base.rhs, linear_part, p, base.scale, base.period(1.0)) is None
+    exact = rs.duffing_oscillator(ZETA, W0, 0.0, FORCE)
+    assert affine.state_matrix(exact.rhs, linear_part, exact.pack(1.0), exact.scale, exact.period(1.0)) is not None
+
+
+@pytest.mark.parametrize(("harmonic", "resolved"), [(23, True), (24, False), (32, False)])
+def test_the_band_check_starts_at_three_eighths_of_the_samples(harmonic: int, resolved: bool) -> None:
+    """With 64 samples the harmonics 24-32 are the top quarter of the band: a forcing there is
+    refused; at 23 the orbit is exact (the closed form at that frequency)."""
+    base = rs.duffing_oscillator(ZETA, W0, 0.0, FORCE)
+    system = rs.ReferenceSystem(
+        base.rhs, base.jac, base.output, lambda w: np.array([2 * ZETA * W0, W0**2, 0.0, FORCE, harmonic * w]),
+        lambda w: 2 * math.pi / w, base.scale, 1, 2,
+    )  # fmt: skip
+    orbit = _orbit(system, 0.1, 64)
+    assert (orbit is not None) == resolved
+    if orbit is not None:
+        w = harmonic * 0.1
+        x = FORCE / (W0**2 - w**2 + 2j * ZETA * W0 * w)
+        t = orbit.response.time
+        np.testing.assert_allclose(orbit.response.outputs[:, 0], np.real(x * np.exp(1j * w * t)), atol=1e-12 * abs(x))
+
+
+def test_the_orbit_reads_as_a_converged_one_period_run() -> None:
+    """What the sweeps' records read of a run: converged, status 0, one period, not subharmonic."""
+    orbit = _orbit(rs.duffing_oscillator(ZETA, W0, 0.0, FORCE), 1.3)
+    assert orbit is not None
+    r = orbit.response
+    assert (r.converged, r.status, r.periods, r.period_multiple, r.window_periods) == (True, 0, 1, 1, 1)
+    assert (r.change, r.estimate) == (0.0, 0.0)
+    assert r.time.shape == (64,) and r.states.shape == (64, 2) and r.outputs.shape == (64, 2)

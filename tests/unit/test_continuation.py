@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -257,9 +258,56 @@ def test_a_corrector_limited_in_linearisations_fails_instead_of_refreshing() -> 
 
 
 def test_branch_points_carry_their_slope_and_linearisation() -> None:
-    """dx/dlambda at each point of the fold map's upper branch x = sqrt(lambda) is 1 / (2 x)."""
+    """dx/dlambda at each point of the fold map's upper branch x = sqrt(lambda) is 1 / (2 x);
+    at the located fold the curve is vertical in lambda, so no slope; on the rotation map the
+    fixed point is its centre (lambda, lambda^2), slope (1, 2 lambda)."""
     branch = ct.continue_branch(fold_map(), np.array([1.0]), 1.0, 0.25, SETTINGS)
     for point in branch.points:
         assert point.linearisation is not None
         assert point.slope is not None
         assert point.slope[0] == pytest.approx(0.5 / point.x[0], rel=1e-6)
+    folded = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, -1.0, SETTINGS)
+    assert folded.points[folded.events_of("fold")[0].index].slope is None
+    rotating = ct.continue_branch(rotation_map(), np.array([-0.5, 0.25]), -0.5, -0.1, SETTINGS)
+    for point in rotating.points:
+        assert point.slope is not None
+        np.testing.assert_allclose(point.slope, [1.0, 2.0 * point.parameter], rtol=1e-6, atol=1e-9)
+
+
+def test_a_given_linearisation_is_used() -> None:
+    problem = logistic()
+    at_orbit = problem.linearise(np.array([1 - 1 / 2.8]), 2.8)
+    problem.linearise_calls = 0
+    result = ct.correct(problem, np.array([0.6]), 2.8, SETTINGS, at_orbit)
+    assert result.converged and problem.linearise_calls == 0
+
+
+def test_concatenate_joins_parts_of_one_curve() -> None:
+    """The fold map's curve cut at a point into two parts (the second also reversed, as a part
+    continued from the far end would come) joins back into the whole: the same points in order,
+    the junction's duplicate dropped, the fold event renumbered; and a part continued onwards
+    within the whole interval passes its start, through the fold, back to the interval's end."""
+    whole = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, -1.0, SETTINGS)
+    fold = whole.events_of("fold")[0].index
+    k = max(1, fold - 3)  # the fold lies in the second part
+    first = ct.Branch(points=whole.points[: k + 1], events=[e for e in whole.events if e.index <= k])
+    second = ct.Branch(
+        points=[replace(q, arclength=q.arclength - whole.points[k].arclength) for q in whole.points[k:]],
+        events=[replace(e, index=e.index - k) for e in whole.events if e.index > k],
+    )
+    total = second.points[-1].arclength
+    backwards = ct.Branch(
+        points=[replace(q, arclength=total - q.arclength) for q in reversed(second.points)],
+        events=[replace(e, index=len(second.points) - 1 - e.index) for e in second.events],
+    )
+    for joined in (ct.concatenate(first, second), ct.concatenate(first, backwards, reverse=True)):
+        assert [q.parameter for q in joined.points] == [q.parameter for q in whole.points]
+        np.testing.assert_allclose([q.arclength for q in joined.points], [q.arclength for q in whole.points])
+        assert [(e.kind, e.index) for e in joined.events] == [(e.kind, e.index) for e in whole.events]
+    upper = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, 0.04, SETTINGS)
+    onwards = ct.continue_branch(fold_map(), upper.points[-1].x, 0.04, -1.0, SETTINGS, (-1.0, 0.5))
+    extended = ct.concatenate(upper, onwards)
+    assert extended.points[len(upper.points) - 1].parameter == 0.04
+    assert extended.points[len(upper.points)].parameter != 0.04  # onwards' first (the same orbit) dropped
+    assert extended.points[-1].parameter == 0.5 and extended.points[-1].x[0] < 0  # back on the lower branch
+    assert extended.events_of("fold")
