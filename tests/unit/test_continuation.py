@@ -291,10 +291,11 @@ def test_concatenate_joins_parts_of_one_curve() -> None:
     fold = whole.events_of("fold")[0].index
     k = max(1, fold - 3)  # the fold lies in the second part
     first = ct.Branch(points=whole.points[: k + 1], events=[e for e in whole.events if e.index <= k])
-    second = ct.Branch(
-        points=[replace(q, arclength=q.arclength - whole.points[k].arclength) for q in whole.points[k:]],
+    second = ct.Branch(  # its arclength from its own start, plus 7: concatenate measures from the junction
+        points=[replace(q, arclength=q.arclength - whole.points[k].arclength + 7.0) for q in whole.points[k:]],
         events=[replace(e, index=e.index - k) for e in whole.events if e.index > k],
     )
+    first.period_multiple, first.problem = 3, whole.problem
     total = second.points[-1].arclength
     backwards = ct.Branch(
         points=[replace(q, arclength=total - q.arclength) for q in reversed(second.points)],
@@ -304,6 +305,7 @@ def test_concatenate_joins_parts_of_one_curve() -> None:
         assert [q.parameter for q in joined.points] == [q.parameter for q in whole.points]
         np.testing.assert_allclose([q.arclength for q in joined.points], [q.arclength for q in whole.points])
         assert [(e.kind, e.index) for e in joined.events] == [(e.kind, e.index) for e in whole.events]
+        assert joined.period_multiple == 3 and joined.problem is whole.problem
     upper = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, 0.04, SETTINGS)
     onwards = ct.continue_branch(fold_map(), upper.points[-1].x, 0.04, -1.0, SETTINGS, (-1.0, 0.5))
     extended = ct.concatenate(upper, onwards)
