@@ -21,7 +21,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from enginemount.errors import SolverFailure
+from enginemount.errors import InputError, SolverFailure
 from enginemount.solvers import continuation as ct
 
 
@@ -283,10 +283,10 @@ def test_a_given_linearisation_is_used() -> None:
 
 
 def test_concatenate_joins_parts_of_one_curve() -> None:
-    """The fold map's curve cut at a point into two parts (the second also reversed, as a part
-    continued from the far end would come) joins back into the whole: the same points in order,
-    the junction's duplicate dropped, the fold event renumbered; and a part continued onwards
-    within the whole interval passes its start, through the fold, back to the interval's end."""
+    """The fold map's curve cut at a point into two parts joins back into the whole: the same
+    points in order, the junction's duplicate dropped, the fold event renumbered; a second part
+    that does not start at the first's end is refused; and a part continued onwards within the
+    whole interval passes its start, through the fold, back to the interval's end."""
     whole = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, -1.0, SETTINGS)
     fold = whole.events_of("fold")[0].index
     k = max(1, fold - 3)  # the fold lies in the second part
@@ -296,16 +296,13 @@ def test_concatenate_joins_parts_of_one_curve() -> None:
         events=[replace(e, index=e.index - k) for e in whole.events if e.index > k],
     )
     first.period_multiple, first.problem = 3, whole.problem
-    total = second.points[-1].arclength
-    backwards = ct.Branch(
-        points=[replace(q, arclength=total - q.arclength) for q in reversed(second.points)],
-        events=[replace(e, index=len(second.points) - 1 - e.index) for e in second.events],
-    )
-    for joined in (ct.concatenate(first, second), ct.concatenate(first, backwards, reverse=True)):
-        assert [q.parameter for q in joined.points] == [q.parameter for q in whole.points]
-        np.testing.assert_allclose([q.arclength for q in joined.points], [q.arclength for q in whole.points])
-        assert [(e.kind, e.index) for e in joined.events] == [(e.kind, e.index) for e in whole.events]
-        assert joined.period_multiple == 3 and joined.problem is whole.problem
+    joined = ct.concatenate(first, second)
+    assert [q.parameter for q in joined.points] == [q.parameter for q in whole.points]
+    np.testing.assert_allclose([q.arclength for q in joined.points], [q.arclength for q in whole.points])
+    assert [(e.kind, e.index) for e in joined.events] == [(e.kind, e.index) for e in whole.events]
+    assert joined.period_multiple == 3 and joined.problem is whole.problem
+    with pytest.raises(InputError, match="starts at"):
+        ct.concatenate(first, ct.Branch(points=whole.points[k + 1 :]))
     upper = ct.continue_branch(fold_map(), np.array([0.7]), 0.5, 0.04, SETTINGS)
     onwards = ct.continue_branch(fold_map(), upper.points[-1].x, 0.04, -1.0, SETTINGS, (-1.0, 0.5))
     extended = ct.concatenate(upper, onwards)

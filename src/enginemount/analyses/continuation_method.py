@@ -143,7 +143,7 @@ class ContinuationMethod:
     sequential: bool = True
     parallel: bool = True
     settings: ContinuationSweepSettings = field(default_factory=ContinuationSweepSettings)
-    #: Threads for the rows of a branch (:meth:`rows`); the sweep's scheduler sets it from its
+    #: Threads for a branch's starts, halves and rows; the sweep's scheduler sets it from its
     #: ``workers`` when it runs the tasks in this process (:meth:`with_workers`).
     workers: int = 1
 
@@ -152,9 +152,10 @@ class ContinuationMethod:
             return
         notes: list[str] = []
         try:
-            rows = self.affine_rows(problem, points)
+            system = problem.forced_system(points)
+            rows = self.affine_rows(problem, points, system)
             if rows is None:
-                pieces, shooting, notes = self.branches(problem, points)
+                pieces, shooting, notes = self.branches(problem, points, system)
                 rows = self.rows(problem, shooting, pieces, points)
         except Exception as exc:  # a broken start is every point's failure; the sweep goes on
             for _ in points:
@@ -173,7 +174,9 @@ class ContinuationMethod:
             )
 
     # ------------------------------------------------------------------ affine systems
-    def affine_rows(self, problem: ContinuationSource, points: Sequence[Key]) -> dict[float, list[_Row]] | None:
+    def affine_rows(
+        self, problem: ContinuationSource, points: Sequence[Key], system: ForcedSystem | None = None
+    ) -> dict[float, list[_Row]] | None:
         """The rows of a branch whose system is affine at every point (a vehicle on rubber
         mounts), each the exact orbit of the frequency domain (:mod:`enginemount.solvers.affine`),
         all on branch 0; None if the system is not affine at some point, or its forcing is not
@@ -181,8 +184,9 @@ class ContinuationMethod:
 
         Such a system has one periodic orbit per value, its multipliers exp(lambda_i T) never
         crossing the unit circle along the sweep: the branch from rest is the only branch, and
-        every start reaches it when it is stable."""
-        system = problem.forced_system(points)
+        every start reaches it when it is stable. ``system``: the points' forced system, if the
+        caller has it."""
+        system = system if system is not None else problem.forced_system(points)
         samples = self.settings.shooting.samples_per_period
         margin = self.settings.continuation.stability_margin
         out: dict[float, list[_Row]] = {}
@@ -203,10 +207,11 @@ class ContinuationMethod:
 
     # ------------------------------------------------------------------ the branches
     def branches(
-        self, problem: ContinuationSource, points: Sequence[Key]
+        self, problem: ContinuationSource, points: Sequence[Key], system: ForcedSystem | None = None
     ) -> tuple[list[Piece], ShootingProblem, list[str]]:
-        """Every branch the starts reach over the points' interval, cut into pieces at events."""
-        system = problem.forced_system(points)
+        """Every branch the starts reach over the points' interval, cut into pieces at events
+        (``system``: the points' forced system, if the caller has it)."""
+        system = system if system is not None else problem.forced_system(points)
         values = sorted(problem.sweep_value(p) for p in points)
         low, high = values[0], values[-1]
         shooting = ShootingProblem(system, settings=self.settings.shooting)
@@ -302,9 +307,8 @@ class ContinuationMethod:
         reached = bool(lower.points) and lower.points[-1].parameter == middle
         if not reached:
             return [(label, lower)]
-        tolerance = max(1e3 * s.tolerance, 1e-4)  # that of _on
         begun = bool(upper.points) and upper.points[0].parameter == middle
-        if begun and float(np.max(np.abs(lower.points[-1].x - upper.points[0].x))) <= tolerance:
+        if begun and float(np.max(np.abs(lower.points[-1].x - upper.points[0].x))) <= _same_orbit(s):
             return [(label, cont.concatenate(lower, upper))]
         onwards = go((own_low, lower.points[-1].x, middle, high), within=True)
         return [(label, cont.concatenate(lower, onwards))]
@@ -349,7 +353,7 @@ class ContinuationMethod:
     def _on(curve: cont.Branch, x: np.ndarray, value: float, s: cont.ContinuationSettings) -> bool:
         """Whether the orbit x at ``value`` is one of the curve's orbits there (an orbit of
         period q T is the same orbit from any of its q phases: each is compared)."""
-        tolerance = max(1e3 * s.tolerance, 1e-4)
+        tolerance = _same_orbit(s)
         own = curve.problem
         for row in cont.resample(curve, [value], replace(s, stability=False), own):
             if not row.converged:
@@ -391,11 +395,7 @@ class ContinuationMethod:
             piece, value, point = task
             return self._row(problem, shooting, piece, value, point, s)
 
-        if self.workers > 1 and len(tasks) > 1:
-            with ThreadPoolExecutor(max_workers=min(self.workers, len(tasks))) as pool:
-                found = list(pool.map(one, tasks))
-        else:
-            found = [one(task) for task in tasks]
+        found = self._map(one, tasks)
         out: dict[float, list[_Row]] = {}
         for (_, value, _), row in zip(tasks, found, strict=True):
             if row is not None:
@@ -438,8 +438,15 @@ class ContinuationMethod:
         return _Row(piece.number, piece.stable, record, orbit, x * shooting.system.scale)
 
     def with_workers(self, workers: int) -> ContinuationMethod:
-        """The method with ``workers`` threads for its rows (the sweep's scheduler sets it)."""
+        """The method with ``workers`` threads (the sweep's scheduler sets it)."""
         return replace(self, workers=max(1, int(workers)))
+
+
+def _same_orbit(s: cont.ContinuationSettings) -> float:
+    """The largest distance (max norm of the scaled states) between two orbits at one value that
+    are taken for the same orbit: well above the Newton tolerance, well below the distance of
+    distinct coexisting orbits."""
+    return max(1e3 * s.tolerance, 1e-4)
 
 
 def _start_of_row(branch: cont.Branch, value: float) -> tuple[np.ndarray, cont.Linearisation | None]:

@@ -105,7 +105,7 @@ def run(
         return results
     with_workers = getattr(method, "with_workers", None)
     if executor is None and callable(with_workers):
-        # a method that runs threads inside a task (the continuation's rows) gets the sweep's
+        # a method that runs threads inside a task (the continuation's starts and rows) gets the sweep's
         # workers; on a cluster each task keeps to its worker's one thread
         method = with_workers(worker_count(workers, os.cpu_count() or 1))
     if not method.parallel:

@@ -723,32 +723,27 @@ def continue_branch(
     return work.run(np.asarray(x0, dtype=float))
 
 
-def concatenate(first: Branch, second: Branch, reverse: bool = False) -> Branch:
-    """One branch: ``first``'s points, then ``second``'s (in reverse order with ``reverse``),
-    the second's point at the junction dropped when it is at first's last parameter (the same
-    orbit, continued to or from there by either part).
+def concatenate(first: Branch, second: Branch) -> Branch:
+    """One branch: ``first``'s points, then ``second``'s without its first point, which is the
+    orbit at first's last parameter again (a curve continued to a value and one continued from
+    there, on the same orbit).
 
-    The parts must be one curve meeting at first's last point: each part's events were located
-    on its own segments, so the junction needs no check of its own. The second's events and
-    arclengths are renumbered onto the joined branch (an event at a dropped point names the
-    first's last point).
+    Each part's events were located on its own segments, so the junction needs no check of its
+    own. The second's events and arclengths are renumbered onto the joined branch (an event at
+    its first point names the first's last point).
     """
     if not first.points or not second.points:
         raise InputError("concatenate: both branches need points")
-    points = list(reversed(second.points)) if reverse else list(second.points)
-    if reverse:
-        total = second.points[-1].arclength
-        points = [replace(q, arclength=total - q.arclength) for q in points]
-    drop = 1 if points[0].parameter == first.points[-1].parameter else 0
-    offset = first.points[-1].arclength - points[0].arclength
-    base = len(first.points) - drop
-    last = len(second.points) - 1
-    events = list(first.events)
-    for event in second.events:
-        index = last - event.index if reverse else event.index
-        events.append(replace(event, index=max(base + index, len(first.points) - 1)))
+    if second.points[0].parameter != first.points[-1].parameter:
+        raise InputError(
+            f"concatenate: the second part starts at {second.points[0].parameter:g}, "
+            f"not at the first's end {first.points[-1].parameter:g}"
+        )
+    offset = first.points[-1].arclength - second.points[0].arclength
+    base = len(first.points) - 1
+    events = [*first.events, *(replace(e, index=base + e.index) for e in second.events)]
     return Branch(
-        points=[*first.points, *(replace(q, arclength=q.arclength + offset) for q in points[drop:])],
+        points=[*first.points, *(replace(q, arclength=q.arclength + offset) for q in second.points[1:])],
         events=events, period_multiple=first.period_multiple, problem=first.problem,
     )  # fmt: skip
 
