@@ -310,3 +310,86 @@ def test_concatenate_joins_parts_of_one_curve() -> None:
     assert extended.points[len(upper.points)].parameter != 0.04  # onwards' first (the same orbit) dropped
     assert extended.points[-1].parameter == 0.5 and extended.points[-1].x[0] < 0  # back on the lower branch
     assert extended.events_of("fold")
+
+
+class LinearProblem:
+    """R(x) = A (x - x*) for a fixed A: one Newton step on A is exact from anywhere."""
+
+    def __init__(self, a: np.ndarray, solution: np.ndarray) -> None:
+        self.a, self.solution, self.dimension = a, solution, solution.size
+        self.evaluated: list[np.ndarray] = []
+
+    def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
+        self.evaluated.append(np.array(x))
+        return self.a @ (x - self.solution)
+
+    def linearise(self, x: np.ndarray, parameter: float) -> ct.Linearisation:
+        return ct.Linearisation(self.a, np.zeros(self.dimension), np.linalg.eigvals(self.a + np.eye(self.dimension)),
+                                None)  # fmt: skip
+
+    def period_doubled(self) -> LinearProblem:
+        raise NotImplementedError
+
+
+def test_a_corrector_by_distance_stops_on_the_step_not_the_residual() -> None:
+    """dR/dx nearly singular (a multiplier near 1): a residual of 1e-7 hides a distance of 1e-3.
+    By residual the corrector takes that point; by distance it steps to the solution, and
+    returns the first iterate whose Newton step is within the tolerance, the last one
+    evaluated (so a caller's sampled orbit is the returned one's)."""
+    a = np.diag([1e-4, 1.0])
+    problem = LinearProblem(a, np.array([0.0, 0.0]))
+    x0 = np.array([1e-3, 0.0])
+    lin = problem.linearise(x0, 0.0)
+    s = ct.ContinuationSettings(tolerance=1e-5)
+    by_residual = ct.correct(problem, x0, 0.0, s, lin)
+    assert by_residual.converged and by_residual.x[0] == 1e-3
+    problem.evaluated.clear()
+    by_distance = ct.correct(problem, x0, 0.0, s, lin, distance=True)
+    assert by_distance.converged and abs(by_distance.x[0]) < 1e-12
+    assert by_distance.iterations == 1
+    np.testing.assert_array_equal(problem.evaluated[-1], by_distance.x)
+    # within the tolerance from the start: the start itself, with no step taken
+    problem.evaluated.clear()
+    near = np.array([5e-6, 0.0])
+    kept = ct.correct(problem, near, 0.0, s, lin, distance=True)
+    assert kept.converged and kept.iterations == 0
+    np.testing.assert_array_equal(kept.x, near)
+    assert len(problem.evaluated) == 1
+
+
+def test_the_predictor_follows_the_curvature_of_the_branch() -> None:
+    """On the unit circle x^2 + lambda^2 = 1 (R = x^2 + lambda^2 - 1, a map's fixed points
+    x = f(x) with f = x + R), each point after the first carries d(tangent)/ds, about -u on a
+    unit circle, and the predictor with it misses the circle by O(h^3) where the tangent alone
+    misses it by h^2 / 2."""
+    problem = MapProblem(lambda x, l: x + x**2 + l**2 - 1.0, lambda x, l: np.array([[1.0 + 2.0 * x[0]]]), 1)
+    s = replace(SETTINGS, parameter_scale=1.0, max_step=0.05)
+    work = ct._Continuation(problem, 0.0, 0.9, s)
+    seen: list[np.ndarray | None] = []
+    predict = work.predict
+
+    def watched(state: ct._State, h: float) -> np.ndarray:
+        seen.append(state.curvature)
+        return predict(state, h)
+
+    work.predict = watched  # type: ignore[method-assign]
+    branch = work.run(np.array([1.0]))
+    assert branch.points[-1].parameter == pytest.approx(0.9)
+    assert seen[0] is None  # the first step: no previous point
+    curvatures = [c for c in seen if c is not None]
+    assert curvatures  # the march hands each new point its curvature
+    for c in curvatures:  # about -u on the unit circle, |c| about 1
+        assert float(np.linalg.norm(c)) == pytest.approx(1.0, abs=0.1)
+    work.predict = predict  # type: ignore[method-assign]
+    first = work.finish(ct.correct(problem, np.array([1.0]), 0.0, s), 0.0, 0, np.array([0.0, 1.0]))
+    assert first.curvature is None
+    second_result = ct.correct(problem, np.array([math.sqrt(1 - 0.1**2)]), 0.1, s)
+    second = work.finish(second_result, 0.1, 0, first.tangent)
+    second.curvature = (second.tangent - first.tangent) / float(np.linalg.norm(second.u - first.u))
+    np.testing.assert_allclose(second.curvature, -second.u, atol=0.06)
+    h = 0.2
+    curved = work.predict(second, h)
+    straight = second.u + h * second.tangent
+    off = lambda u: abs(float(np.hypot(u[0], u[1])) - 1.0)  # noqa: E731
+    assert off(straight) == pytest.approx(h * h / 2, rel=0.05)
+    assert off(curved) < 0.1 * off(straight)

@@ -210,3 +210,21 @@ def test_the_halves_give_the_orbits_of_one_continuation() -> None:
         for oa, ob in zip(sorted(a.orbits, key=key), sorted(b.orbits, key=key), strict=True):
             assert key(oa) == pytest.approx(key(ob), rel=1e-6)
             assert oa.stable == ob.stable
+
+
+def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> None:
+    """x'' + 2 zeta w0 x' + w0^2 x = ...: linearised at rest its slowest decay is zeta w0, so 20
+    settling times last 20 / (zeta w0); a start marches that long in whole periods, at least
+    ``min_start_periods`` and at most ``start_periods``. An undamped oscillator has no decaying
+    eigenvalue: the most periods."""
+    method = ContinuationMethod(settings=ContinuationSweepSettings(start_periods=200, min_start_periods=10))
+    light = rs.duffing_oscillator(0.05, 1.0, 1.0, 0.3)  # 20 / 0.05 = 400 s
+    assert method.start_periods(light, 1.0) == math.ceil(400.0 / (2 * math.pi))  # 64 periods of 2 pi s
+    assert method.start_periods(light, 10.0) == 200  # 637 periods: the most
+    heavy = rs.duffing_oscillator(0.5, 1.0, 1.0, 0.3)  # 20 / 0.5 = 40 s: 6.4 periods at w = 1
+    assert method.start_periods(heavy, 1.0) == 10
+    assert method.start_periods(heavy, 3.0) == math.ceil(40.0 / (2 * math.pi / 3.0))  # 20
+    undamped = rs.duffing(0.0, 1.0, 1.0, 0.3)
+    assert method.start_periods(undamped, 1.0) == 200
+    default = ContinuationMethod()
+    assert default.start_periods(light, 1.0) == 40  # the default's most

@@ -115,10 +115,18 @@ class ContinuationSweepSettings:
         )
     )
     special_starts: bool = True
-    #: Largest residual (scaled) of an interpolated row taken without a Newton correction.
-    row_tolerance: float = 1e-5
-    #: Forcing periods time-marched from a start state before Newton takes over.
+    #: Largest distance of a row's sampled orbit from the orbit (max norm of the scaled states,
+    #: estimated by its Newton step): ten times the continuation's own tolerance and a tenth of
+    #: the 0.1 % within which the rows must equal time marching (docs/periodic-orbits.md).
+    row_tolerance: float = 1e-4
+    #: Forcing periods time-marched from a start state before Newton takes over, at most; fewer
+    #: where ``start_decay`` settling times of the system at rest are shorter, but no fewer than
+    #: ``min_start_periods`` (:meth:`ContinuationMethod.start_periods`).
     start_periods: int = 40
+    #: Settling times (1 / the slowest decay rate of the system linearised at rest) a start's
+    #: time marching lasts at least: its linear transient down by exp(-20), 2e-9.
+    start_decay: float = 20.0
+    min_start_periods: int = 10
     #: From this many points on, the orbit from rest in the middle of the interval is a start
     #: too, and the two halves are continued at once (on two workers).
     split_points: int = 32
@@ -335,7 +343,7 @@ class ContinuationMethod:
         """The orbit time marching reaches from ``state``, polished by Newton, and its shooting
         problem (over q forcing periods for a response of period q T); None if none."""
         point = _at(point, value)
-        response = problem.start_run(point, state, self.settings.start_periods)
+        response = problem.start_run(point, state, self.start_periods(shooting.system, value))
         if response.status not in (0, NOT_CONVERGED):
             notes.append(f"no start orbit from {label}: {response.message}")
             return None
@@ -348,6 +356,29 @@ class ContinuationMethod:
             notes.append(f"no start orbit from {label}: {result.message}")
             return None
         return result.x, own
+
+    def start_periods(self, system: ForcedSystem, value: float) -> int:
+        """Forcing periods of a start's time marching at ``value``: ``start_decay`` settling
+        times of the system linearised at rest (the time of its slowest decaying eigenvalue;
+        neutral ones, zero to round-off, are left to Newton: a conserved volume, a decoupler
+        floating in its gap), between ``min_start_periods`` and ``start_periods`` periods.
+
+        A slow forcing thus marches as long as its transients need rather than a number of its
+        long periods: on the default vehicle (slowest decay 2.34 1/s) 10 periods instead of 40
+        at 0.5 Hz, the same 40 from 4.7 Hz up."""
+        settings = self.settings
+        n = system.scale.shape[0]
+        jacobian = np.zeros((n, n))
+        system.jac(0.0, np.zeros(n), np.ascontiguousarray(system.pack(value), dtype=np.float64), jacobian)
+        if not np.all(np.isfinite(jacobian)):
+            return settings.start_periods
+        eigenvalues = np.linalg.eigvals(jacobian)
+        rates = -eigenvalues.real
+        decaying = rates[rates > 1e-9 * max(float(np.max(np.abs(eigenvalues))), 1e-300)]
+        if decaying.size == 0:
+            return settings.start_periods
+        needed = settings.start_decay / float(np.min(decaying)) / system.period(value)
+        return int(min(settings.start_periods, max(settings.min_start_periods, math.ceil(needed))))
 
     @staticmethod
     def _on(curve: cont.Branch, x: np.ndarray, value: float, s: cont.ContinuationSettings) -> bool:
@@ -376,10 +407,10 @@ class ContinuationMethod:
         The start of a row is the piece's orbit interpolated at the value: a cubic Hermite
         interpolation between the two continuation points around it, from their states and
         their slopes dx/dlambda (Lagrange through the four nearest points where a slope is
-        missing, near a fold). The orbit is sampled from there, and that integration's own
-        residual decides: within ``row_tolerance`` the row is taken, otherwise it is corrected
-        by a chord Newton at the value on the Jacobian of the nearer of those two points, each
-        iterate sampled (so the last sampled orbit is the row). Rows are independent of each
+        missing, near a fold). The orbit is sampled from there, and corrected by a chord Newton
+        at the value on the Jacobian of the nearer of those two points, each iterate sampled:
+        the first sampled orbit whose Newton step (the estimate of its distance from the orbit)
+        is within ``row_tolerance`` is the row. Rows are independent of each
         other and run on ``workers`` threads (the integrations release the GIL).
         """
         by_value = {problem.sweep_value(p): p for p in points}
@@ -420,15 +451,15 @@ class ContinuationMethod:
 
         try:
             residual = sampled(x, value)
-            if float(np.max(np.abs(residual))) > self.settings.row_tolerance:
-                result: cont.CorrectorResult | None = cont.correct(own, x, value, s, lin, residual, sampled)
-                assert result is not None
-                if not result.converged:
-                    result = _walk(own, piece, value, s)
-                    if result is None or not result.converged:
-                        return None
-                    sampled(result.x, value)
-                x = result.x
+            within = replace(s, tolerance=self.settings.row_tolerance)
+            result: cont.CorrectorResult | None = cont.correct(own, x, value, within, lin, residual, sampled, True)
+            assert result is not None
+            if not result.converged:
+                result = _walk(own, piece, value, s)
+                if result is None or not result.converged:
+                    return None
+                sampled(result.x, value)
+            x = result.x
         except SolverFailure:
             return None
         record = problem.record(point, last[0])

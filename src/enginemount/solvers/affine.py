@@ -32,7 +32,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 
+import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
+from enginemount.solvers import rosenbrock as rb
 from enginemount.solvers.periodic import PeriodicResponse
 
 #: Relative agreement (to the largest entry) that counts as equal in the affinity checks: a few
@@ -84,6 +87,27 @@ class AffineOrbit:
     multipliers: np.ndarray
 
 
+@njit(cache=True, nogil=True)
+def _forcing(rhs: rb.RhsFunction, p: np.ndarray, times: np.ndarray, n: int) -> np.ndarray:
+    """b(t) = f(t, 0) at each of ``times`` (rows)."""
+    zero = np.zeros(n)
+    forcing = np.empty((times.shape[0], n))
+    for s in range(times.shape[0]):
+        rhs(times[s], zero, p, forcing[s])
+    return forcing
+
+
+@njit(cache=True, nogil=True)
+def _outputs(
+    output: rb.RhsFunction, p: np.ndarray, times: np.ndarray, states: np.ndarray, n_outputs: int
+) -> np.ndarray:
+    """The outputs at each of ``times`` from the states there (rows)."""
+    outputs = np.empty((times.shape[0], n_outputs))
+    for s in range(times.shape[0]):
+        output(times[s], states[s], p, outputs[s])
+    return outputs
+
+
 def periodic_orbit(
     rhs: Callable[..., Any], output: Callable[..., Any], a: np.ndarray, p: np.ndarray, period: float,
     n_outputs: int, samples: int,
@@ -94,12 +118,7 @@ def periodic_orbit(
     n = a.shape[0]
     p = np.ascontiguousarray(p, dtype=np.float64)
     times = np.arange(samples) * (period / samples)
-    forcing = np.empty((samples, n))
-    zero = np.zeros(n)
-    row = np.empty(n)
-    for s, t in enumerate(times):
-        rhs(float(t), zero, p, row)
-        forcing[s] = row
+    forcing = _forcing(rhs, p, times, n)
     coefficients = np.fft.fft(forcing, axis=0) / samples  # b(t) = sum_k B_k exp(i k w t)
     magnitude = np.max(np.abs(coefficients), axis=1)
     top = magnitude[samples // 2 - samples // 8 : samples // 2 + samples // 8 + 1]
@@ -111,19 +130,14 @@ def periodic_orbit(
         return None
     omega = 2.0 * np.pi / period
     wavenumbers = np.fft.fftfreq(samples, d=1.0 / samples)
-    y_k = np.empty_like(coefficients)
-    eye = np.eye(n)
-    for k, number in enumerate(wavenumbers):
-        if not np.any(coefficients[k]):
-            y_k[k] = 0.0
-            continue
-        y_k[k] = np.linalg.solve(1j * number * omega * eye - a, coefficients[k])
+    # (i k w I - A) Y_k = B_k for every harmonic at once (one batched LAPACK call)
+    matrices = np.empty((samples, n, n), dtype=complex)
+    matrices[:] = -a
+    diagonal = np.arange(n)
+    matrices[:, diagonal, diagonal] += (1j * omega * wavenumbers)[:, None]
+    y_k = np.linalg.solve(matrices, coefficients[:, :, None])[:, :, 0]
     states = np.ascontiguousarray(np.real(np.fft.ifft(y_k * samples, axis=0)))
-    outputs = np.empty((samples, n_outputs))
-    out = np.empty(n_outputs)
-    for s, t in enumerate(times):
-        output(float(t), np.ascontiguousarray(states[s]), p, out)
-        outputs[s] = out
+    outputs = _outputs(output, p, times, states, n_outputs)
     response = PeriodicResponse(
         time=times, outputs=outputs, states=states, final_state=states[0].copy(), periods=1, period_multiple=1,
         window_periods=1, converged=True, change=0.0, estimate=0.0, status=0, steps=0, rejected=0, rhs_calls=samples,

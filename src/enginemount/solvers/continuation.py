@@ -16,7 +16,8 @@ Corrector at fixed parameter (:func:`correct`)
     the factored inverse by the Sherman-Morrison formula, so no refactorisation is needed
     (Dennis & Schnabel, *Numerical Methods for Unconstrained Optimization and Nonlinear
     Equations*, 1983, ch. 8; Kelley, *Solving Nonlinear Equations with Newton's Method*, 2003,
-    ch. 4). Converged when max |R| <= ``tolerance`` or the Newton step's max norm is.
+    ch. 4). Converged when max |R| <= ``tolerance`` or the Newton step's max norm is (by
+    ``distance``, :func:`correct`: when the step at an iterate is, that iterate returned).
 
 Pseudo-arclength continuation (:func:`continue_branch`)
     The branch is the curve u(s) = (x(s), mu(s)) with mu = lambda / parameter_scale, so that
@@ -24,7 +25,9 @@ Pseudo-arclength continuation (:func:`continue_branch`)
     u_i the tangent t_i is the null vector of the n x (n+1) matrix [J, dR/dmu], found from the
     bordered system [[J, dR/dmu], [t_(i-1)^T]] t = [0, 1] and normalised to |t| = 1 with
     t_i . t_(i-1) > 0 (the first tangent points towards ``stop``). The predictor is
-    u_p = u_i + h t_i, and Keller's corrector solves
+    u_p = u_i + h t_i + (h^2 / 2) k_i with the curvature k_i = (t_i - t_(i-1)) / (s_i - s_(i-1))
+    of the last two points (none at a branch's first point), which misses the curve by O(h^3)
+    rather than |k| h^2 / 2, and Keller's corrector solves
 
         R(x, lambda) = 0,    t_i . (u - u_p) = 0
 
@@ -300,11 +303,15 @@ def _newton(
     border: tuple[np.ndarray, np.ndarray, float] | None,
     residual0: np.ndarray | None = None,
     evaluate: Callable[[np.ndarray, float], np.ndarray] | None = None,
+    distance: bool = False,
 ) -> CorrectorResult:
     """Chord/Broyden Newton on R(x, lambda) = 0, with the parameter fixed (border None) or free
     under the pseudo-arclength condition t . (u - u_p) = 0, u = (x, lambda / scale), border
     (t, u_p, scale). ``residual0``: R(x0) if known; ``evaluate``: computes R in place of
-    ``problem.residual`` (the iterate it was last called with is the one returned)."""
+    ``problem.residual`` (the iterate it was last called with is the one returned).
+    ``distance``: converged when the Newton step at an iterate (the estimate of its distance
+    from the solution) is within the tolerance, and that iterate is returned; otherwise when
+    the residual is, or a step was (the iterate after it returned)."""
     n = problem.dimension
     evaluate = evaluate or problem.residual
     x = np.array(x0, dtype=float)
@@ -344,7 +351,7 @@ def _newton(
     first = norm
     refresh = lin is None
     for iteration in range(1, settings.max_iterations + 1):
-        if norm <= settings.tolerance:
+        if norm <= settings.tolerance and not distance:
             return result(True, iteration - 1, norm)
         try:
             if refresh or solver is None:
@@ -364,6 +371,8 @@ def _newton(
             return result(False, iteration, norm, "singular Jacobian")
         if not np.all(np.isfinite(step)):
             return result(False, iteration, norm, "Newton step not finite")
+        if distance and _norm(step) <= settings.tolerance:
+            return result(True, iteration - 1, norm)
         x = x + step[:n]
         if border is not None:
             lam = lam + float(step[n]) * border[2]
@@ -397,6 +406,7 @@ def correct(
     linearisation: Linearisation | None = None,
     residual: np.ndarray | None = None,
     evaluate: Callable[[np.ndarray, float], np.ndarray] | None = None,
+    distance: bool = False,
 ) -> CorrectorResult:
     """Newton (chord, Broyden) on R(x, parameter) = 0 at the fixed parameter, from x0.
 
@@ -404,8 +414,13 @@ def correct(
     ``residual``: R(x0, parameter) when the caller has it already; ``evaluate``: a function
     computing R(x, parameter) in place of ``problem.residual`` (a shooting problem's sampled
     orbit, say, so that the last evaluation is the returned orbit's; every evaluation after the
-    first is at the iterate returned next, so the last is at the result)."""
-    return _newton(problem, x0, parameter, settings or ContinuationSettings(), linearisation, None, residual, evaluate)
+    first is at the iterate returned next, so the last is at the result). ``distance``: converged
+    when the Newton step at an iterate is within the tolerance (that iterate returned, within
+    about the tolerance of the solution), not when the residual is: a residual says little of
+    the distance where dR/dx is nearly singular (a multiplier near 1)."""
+    return _newton(
+        problem, x0, parameter, settings or ContinuationSettings(), linearisation, None, residual, evaluate, distance
+    )
 
 
 # ----------------------------------------------------------------------------------- tangents, tests
@@ -471,6 +486,8 @@ class _State:
     u: np.ndarray  # (x, mu)
     tangent: np.ndarray
     linearisation: Linearisation | None
+    #: d(tangent)/ds from the previous point (None at a branch's first point)
+    curvature: np.ndarray | None = None
 
 
 class _Continuation:
@@ -506,8 +523,14 @@ class _Continuation:
         )  # fmt: skip
         return _State(point, self.u_of(result.x, result.parameter), tangent, lin)
 
-    def step(self, state: _State, h: float) -> CorrectorResult:
+    def predict(self, state: _State, h: float) -> np.ndarray:
         up = state.u + h * state.tangent
+        if state.curvature is not None:
+            up = up + 0.5 * h * h * state.curvature
+        return up
+
+    def step(self, state: _State, h: float) -> CorrectorResult:
+        up = self.predict(state, h)
         return _newton(
             self.problem, up[:-1], up[-1] * self.scale, self.settings, state.linearisation,
             (state.tangent, up, self.scale),
@@ -517,7 +540,7 @@ class _Continuation:
         """Whether the corrected point lies within ``max_corrector_distance`` steps of its
         predictor: a corrector that converged farther away may have jumped to another part
         of the curve (across a sharp turn), so the step is refused and halved."""
-        predictor = state.u + h * state.tangent
+        predictor = self.predict(state, h)
         distance = float(np.linalg.norm(self.u_of(trial.x, trial.parameter) - predictor))
         return distance <= self.settings.max_corrector_distance * h
 
@@ -597,6 +620,8 @@ class _Continuation:
                 branch.events.append(Event("failure", result.parameter, len(branch.points) - 1, str(error)))
                 return branch
             self.detect(state, new)
+            ds = new.point.arclength - state.point.arclength
+            new.curvature = (new.tangent - state.tangent) / ds if ds > 0.0 else None
             branch.points.append(new.point)
             if ending is not None:
                 return branch
