@@ -228,3 +228,40 @@ def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> N
     assert method.start_periods(undamped, 1.0) == 200
     default = ContinuationMethod()
     assert default.start_periods(light, 1.0) == 40  # the default's most
+
+
+def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above the folds (w 1.9-2.4) the Duffing oscillator has one orbit: the four segments'
+    curves, each from rest at its lower bound, meet at each bound and are one branch across
+    the interval, its parameters rising from 1.9 to 2.4 through each bound, with the orbits of
+    one continuation (to the Newton tolerance, 1e-9, on the scaled state)."""
+    source = Hardening()
+    points = [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)]
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
+        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4,
+    )  # fmt: skip
+    calls: list[tuple[float, float, object]] = []
+    continue_branch = ct.continue_branch
+
+    def counted(problem, x0, start, stop, settings=None, interval=None):  # type: ignore[no-untyped-def]
+        calls.append((start, stop, interval))
+        return continue_branch(problem, x0, start, stop, settings, interval)
+
+    monkeypatch.setattr(ct, "continue_branch", counted)
+    pieces, _, notes = ContinuationMethod(settings=settings, workers=2).branches(source, points)
+    monkeypatch.undo()
+    assert not notes and len(pieces) == 1
+    # the four segments only (rest at the top end is on their curve); none continued onwards
+    assert sorted((a, b) for a, b, _ in calls) == [(1.9, 2.025), (2.025, 2.15), (2.15, 2.275), (2.275, 2.4)]
+    assert all(interval is None for _, _, interval in calls)
+    lam = pieces[0].branch.parameters
+    assert lam[0] == 1.9 and lam[-1] == 2.4 and np.all(np.diff(lam) > 0)
+    for bound in (2.025, 2.15, 2.275):
+        assert np.count_nonzero(np.isclose(lam, bound, rtol=0, atol=1e-12)) == 1  # joined there, once
+    whole, _, _ = ContinuationMethod(settings=replace(settings, split_points=10**6)).branches(source, points)
+    for value in (2.0, 2.2, 2.4):
+        a = ct.resample(pieces[0].branch, [value], replace(settings.continuation, stability=False))
+        b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
+        np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)

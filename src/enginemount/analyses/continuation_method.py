@@ -24,8 +24,8 @@ continuation (:mod:`enginemount.solvers.continuation`), docs/periodic-orbits.md:
 
 The starts and the rows are independent computations and run on ``workers`` threads (the
 sweep's scheduler sets them, :meth:`ContinuationMethod.with_workers`); from
-``split_points`` requested points on, rest in the middle of the interval is a start too and
-the two halves are continued at once (:meth:`ContinuationMethod._halves`). A branch whose
+``split_points`` requested points on, the interval is cut into ``segments`` parts, rest at each
+inner bound is a start too, and the parts are continued at once (:meth:`ContinuationMethod._segments`). A branch whose
 system is affine (a vehicle on rubber mounts) has one orbit per value, computed exactly in the
 frequency domain (:meth:`ContinuationMethod.affine_rows`, :mod:`enginemount.solvers.affine`).
 docs/periodic-orbits.md, "The continuation method of the sweeps".
@@ -127,9 +127,11 @@ class ContinuationSweepSettings:
     #: time marching lasts at least: its linear transient down by exp(-20), 2e-9.
     start_decay: float = 20.0
     min_start_periods: int = 10
-    #: From this many points on, the orbit from rest in the middle of the interval is a start
-    #: too, and the two halves are continued at once (on two workers).
+    #: From this many points on, the interval is cut into ``segments`` equal parts, the orbit
+    #: from rest at each inner bound is a start too, and the parts are continued at once (on the
+    #: workers, in order: one that is done takes the next).
     split_points: int = 32
+    segments: int = 4
 
 
 @dataclass(frozen=True)
@@ -233,10 +235,11 @@ class ContinuationMethod:
         curves: list[tuple[str, cont.Branch]] = []
         notes: list[str] = []
         jobs = [(point, begin, end, name, state) for point, begin, end in ends for name, state in starts]
-        middle = 0.5 * (low + high)
-        split = low != high and len(points) >= self.settings.split_points
-        if split:  # rest in the middle too: the two halves are continued at once (module docstring)
-            jobs.append((_at(ends[0][0], middle), middle, high, starts[0][0], starts[0][1]))
+        parts = self.settings.segments if low != high and len(points) >= self.settings.split_points else 1
+        bounds = [low + (high - low) * k / parts for k in range(parts)] + [high]
+        inner = len(bounds) - 2  # rest at each inner bound too: the segments are continued at once
+        for bound in bounds[1:-1]:
+            jobs.append((_at(ends[0][0], bound), bound, high, starts[0][0], starts[0][1]))
 
         def start(job: tuple[Key, float, float, str, np.ndarray]) -> tuple[Any, list[str]]:
             point, begin, _, name, state = job
@@ -246,8 +249,15 @@ class ContinuationMethod:
         # the start orbits are independent time-marching runs: all at once, on the workers
         started = self._map(start, jobs)
         given: list[tuple[str, cont.Branch]] | None = None
-        if split and started[0][0] is not None and started[-1][0] is not None:
-            given = self._halves(started[0][0], started[-1][0], low, middle, high, s, starts[0][0])
+        if inner and started[0][0] is not None:
+            # the inner starts that found an orbit of the first's period cut the interval
+            first_problem = started[0][0][1]
+            found = [(bounds[0], started[0][0])] + [
+                (bound, orbit) for bound, (orbit, _) in zip(bounds[1:-1], started[len(jobs) - inner :], strict=True)
+                if orbit is not None and orbit[1].multiple == first_problem.multiple
+            ]  # fmt: skip
+            if len(found) > 1:
+                given = self._segments(found, high, s, starts[0][0])
 
         def add(label: str, curve: cont.Branch) -> None:
             for event in curve.events_of("failure"):
@@ -256,8 +266,8 @@ class ContinuationMethod:
             curves.extend(self._doubled(curve, label, low, high, s, notes))
 
         for i, ((_, begin, end, name, _), (found, start_notes)) in enumerate(zip(jobs, started, strict=True)):
-            if split and i == len(jobs) - 1:
-                break  # the middle start: its curve came with the first, or it is dropped
+            if i >= len(jobs) - inner:
+                break  # the inner starts: their curves came with the first, or they are dropped
             label = f"{name} at {begin:g}"
             notes.extend(start_notes)
             if found is None:
@@ -291,15 +301,19 @@ class ContinuationMethod:
                 return list(pool.map(function, jobs))
         return [function(job) for job in jobs]
 
-    def _halves(
-        self, first: tuple[np.ndarray, ShootingProblem], second: tuple[np.ndarray, ShootingProblem], low: float,
-        middle: float, high: float, s: cont.ContinuationSettings, name: str,
+    def _segments(
+        self, found: list[tuple[float, tuple[np.ndarray, ShootingProblem]]], high: float,
+        s: cont.ContinuationSettings, name: str,
     ) -> list[tuple[str, cont.Branch]]:  # fmt: skip
-        """The curve of the orbit from rest at ``low``, continued up to ``middle``, and that of the
-        orbit from rest at ``middle`` continued up to ``high``, at once: one curve, joined at
-        ``middle``, when the first arrives there on the second's orbit. Otherwise the first goes
-        on from ``middle`` within the whole interval (the curve it would have been continued
-        across it alone), and the start in the middle is dropped (it is no end's start)."""
+        """The curves of the orbits from rest at the segments' lower bounds (``found``: bound and
+        orbit, ascending from the interval's low end), each continued up to the next bound (the
+        last up to ``high``), all at once on the workers, in order, so that a worker that is
+        done takes the next segment: one curve, joined at each bound where the curve from below
+        arrives on that bound's orbit. Where it arrives on another orbit, it goes on from there
+        within the whole interval (the curve it would have been continued across it alone), and
+        the segments above are dropped (their starts are no end's starts); where it does not
+        arrive (a failure, or a turn back after a fold), they are dropped too."""
+        low = found[0][0]
 
         def go(job: tuple[ShootingProblem, np.ndarray, float, float], within: bool = False) -> cont.Branch:
             problem, x, begin, end = job
@@ -307,19 +321,20 @@ class ContinuationMethod:
             curve.period_multiple = problem.multiple
             return curve
 
-        (x_low, own_low), (x_mid, own_mid) = first, second
+        tops = [bound for bound, _ in found[1:]] + [high]
+        parts = self._map(go, [(own, x, bound, top) for (bound, (x, own)), top in zip(found, tops, strict=True)])
         label = f"{name} at {low:g}"
-        if own_low.multiple != own_mid.multiple:
-            return [(label, go((own_low, x_low, low, high)))]
-        lower, upper = self._map(go, [(own_low, x_low, low, middle), (own_mid, x_mid, middle, high)])
-        reached = bool(lower.points) and lower.points[-1].parameter == middle
-        if not reached:
-            return [(label, lower)]
-        begun = bool(upper.points) and upper.points[0].parameter == middle
-        if begun and float(np.max(np.abs(lower.points[-1].x - upper.points[0].x))) <= _same_orbit(s):
-            return [(label, cont.concatenate(lower, upper))]
-        onwards = go((own_low, lower.points[-1].x, middle, high), within=True)
-        return [(label, cont.concatenate(lower, onwards))]
+        own_low = found[0][1][1]
+        curve = parts[0]
+        for (bound, _), part in zip(found[1:], parts[1:], strict=True):
+            if not (curve.points and curve.points[-1].parameter == bound):
+                return [(label, curve)]
+            begun = bool(part.points) and part.points[0].parameter == bound
+            if not (begun and float(np.max(np.abs(curve.points[-1].x - part.points[0].x))) <= _same_orbit(s)):
+                onwards = go((own_low, curve.points[-1].x, bound, high), within=True)
+                return [(label, cont.concatenate(curve, onwards))]
+            curve = cont.concatenate(curve, part)
+        return [(label, curve)]
 
     @staticmethod
     def _doubled(
