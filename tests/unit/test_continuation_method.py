@@ -224,6 +224,10 @@ def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> N
     heavy = rs.duffing_oscillator(0.5, 1.0, 1.0, 0.3)  # 20 / 0.5 = 40 s: 6.4 periods at w = 1
     assert method.start_periods(heavy, 1.0) == 10
     assert method.start_periods(heavy, 3.0) == math.ceil(40.0 / (2 * math.pi / 3.0))  # 20
+    # overdamped (zeta 2): real eigenvalues -2 +- sqrt(3), the slower 0.268 1/s sets the time,
+    # 20 / 0.268 = 74.6 s = 12 periods at w = 1 (the faster one would give 0.9, so 10)
+    overdamped = rs.duffing_oscillator(2.0, 1.0, 1.0, 0.3)
+    assert method.start_periods(overdamped, 1.0) == math.ceil(20.0 / (2.0 - math.sqrt(3.0)) / (2 * math.pi))
     undamped = rs.duffing(0.0, 1.0, 1.0, 0.3)
     assert method.start_periods(undamped, 1.0) == 200
     default = ContinuationMethod()
@@ -250,8 +254,20 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
         return continue_branch(problem, x0, start, stop, settings, interval)
 
     monkeypatch.setattr(ct, "continue_branch", counted)
+    marched: dict[float, int] = {}
+    start_run = Hardening.start_run
+
+    def recorded(self: Hardening, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        marched[float(point[1])] = max_periods  # type: ignore[arg-type]
+        return start_run(self, point, state, max_periods)
+
+    monkeypatch.setattr(Hardening, "start_run", recorded)
     pieces, _, notes = ContinuationMethod(settings=settings, workers=2).branches(source, points)
     monkeypatch.undo()
+    # the inner starts only cut the work: the fewest periods; the ends' as their settling times ask
+    assert {w: marched[w] for w in (2.025, 2.15, 2.275)} == dict.fromkeys((2.025, 2.15, 2.275), 10)
+    assert marched[1.9] == math.ceil(400.0 / (2 * math.pi / 1.9))  # 20 / (zeta w0) = 400 s
+    assert marched[2.4] == math.ceil(400.0 / (2 * math.pi / 2.4))
     assert not notes and len(pieces) == 1
     # the four segments only (rest at the top end is on their curve); none continued onwards
     assert sorted((a, b) for a, b, _ in calls) == [(1.9, 2.025), (2.025, 2.15), (2.15, 2.275), (2.275, 2.4)]

@@ -126,6 +126,8 @@ class ContinuationSweepSettings:
     #: Settling times (1 / the slowest decay rate of the system linearised at rest) a start's
     #: time marching lasts at least: its linear transient down by exp(-20), 2e-9.
     start_decay: float = 20.0
+    #: The fewest periods of a start; a segment's inner start marches this many (it only cuts
+    #: the work, and is dropped unless the curve from below arrives on its orbit).
     min_start_periods: int = 10
     #: From this many points on, the interval is cut into ``segments`` equal parts, the orbit
     #: from rest at each inner bound is a start too, and the parts are continued at once (on the
@@ -241,10 +243,16 @@ class ContinuationMethod:
         for bound in bounds[1:-1]:
             jobs.append((_at(ends[0][0], bound), bound, high, starts[0][0], starts[0][1]))
 
+        inner_jobs = {id(job) for job in jobs[len(jobs) - inner :]}
+
         def start(job: tuple[Key, float, float, str, np.ndarray]) -> tuple[Any, list[str]]:
             point, begin, _, name, state = job
             own: list[str] = []
-            return self._start_orbit(problem, shooting, point, begin, state, s, own, f"{name} at {begin:g}"), own
+            # an inner start only cuts the work: its orbit must be the one the curve from below
+            # arrives on, or it is dropped (_segments), so it marches the fewest periods
+            periods = self.settings.min_start_periods if id(job) in inner_jobs else None
+            label = f"{name} at {begin:g}"
+            return self._start_orbit(problem, shooting, point, begin, state, s, own, label, periods), own
 
         # the start orbits are independent time-marching runs: all at once, on the workers
         started = self._map(start, jobs)
@@ -353,12 +361,13 @@ class ContinuationMethod:
 
     def _start_orbit(
         self, problem: ContinuationSource, shooting: ShootingProblem, point: Key, value: float, state: np.ndarray,
-        s: cont.ContinuationSettings, notes: list[str], label: str,
+        s: cont.ContinuationSettings, notes: list[str], label: str, periods: int | None = None,
     ) -> tuple[np.ndarray, ShootingProblem] | None:  # fmt: skip
         """The orbit time marching reaches from ``state``, polished by Newton, and its shooting
         problem (over q forcing periods for a response of period q T); None if none."""
         point = _at(point, value)
-        response = problem.start_run(point, state, self.start_periods(shooting.system, value))
+        periods = periods if periods is not None else self.start_periods(shooting.system, value)
+        response = problem.start_run(point, state, periods)
         if response.status not in (0, NOT_CONVERGED):
             notes.append(f"no start orbit from {label}: {response.message}")
             return None
