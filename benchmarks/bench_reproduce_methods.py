@@ -5,24 +5,33 @@ and rubber mounts. This times that sweep by ``method="time"`` and by ``method="c
 in one run (kernels loaded first), compares their first harmonics, and counts the periodic
 orbits continuation finds at each frequency (more than one means coexisting branches).
 
-Run by hand (not in the tests): ``python benchmarks/bench_reproduce_methods.py [--points N]``.
+Run by hand (not in the tests): ``python benchmarks/bench_reproduce_methods.py [--points N]
+[--row-tolerance TOL]`` (``--row-tolerance``: the continuation rows' tolerance in place of the
+default's, to see what a looser one costs in agreement).
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
 import enginemount as em
+from enginemount.analyses import methods
+from enginemount.analyses.continuation_method import CONTINUATION
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=30, help="road frequencies (reproduce's default: 30)")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--row-tolerance", type=float, default=None, help="the continuation rows' tolerance")
     args = parser.parse_args()
+    if args.row_tolerance is not None:
+        settings = replace(CONTINUATION.settings, row_tolerance=args.row_tolerance)
+        methods.register(replace(CONTINUATION, settings=settings))
     vehicle = em.load_vehicle("paper")
     frequencies = np.geomspace(0.5, 30.0, args.points).tolist()
     em.road_sweep(vehicle, [5.0], method="time", workers=args.workers)  # load the kernels

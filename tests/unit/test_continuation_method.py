@@ -281,3 +281,33 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
         a = ct.resample(pieces[0].branch, [value], replace(settings.continuation, stability=False))
         b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
         np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
+
+
+def test_a_row_starts_from_the_hermite_orbit_and_the_interpolated_jacobian() -> None:
+    """Between two continuation points the row's start is the cubic Hermite interpolation of
+    their states and slopes (exact for a cubic x(lambda)), and its chord Jacobian the linear
+    interpolation of theirs; without one of the two, the nearer point's (or the other's)."""
+    from enginemount.analyses.continuation_method import _start_of_row
+
+    def x_of(lam: float) -> np.ndarray:
+        return np.array([lam**3 - lam, 2.0 * lam**2])
+
+    def slope_of(lam: float) -> np.ndarray:
+        return np.array([3.0 * lam**2 - 1.0, 4.0 * lam])
+
+    lin_a = ct.Linearisation(np.diag([1.0, 2.0]), np.array([1.0, 0.0]), None)
+    lin_b = ct.Linearisation(np.diag([3.0, 6.0]), np.array([0.0, 1.0]), None)
+
+    def point(lam: float, lin: ct.Linearisation | None) -> ct.BranchPoint:
+        return ct.BranchPoint(x_of(lam), lam, True, True, None, lam, 1, 1, slope_of(lam), lin)
+
+    branch = ct.Branch(points=[point(1.0, lin_a), point(2.0, lin_b)])
+    x, lin = _start_of_row(branch, 1.25)
+    np.testing.assert_allclose(x, x_of(1.25), rtol=1e-14)
+    assert lin is not None
+    np.testing.assert_allclose(lin.jacobian, np.diag([1.5, 3.0]), rtol=1e-14)
+    np.testing.assert_allclose(lin.parameter_derivative, [0.75, 0.25], rtol=1e-14)
+    nearer = ct.Branch(points=[point(1.0, lin_a), point(2.0, None)])
+    assert _start_of_row(nearer, 1.75)[1] is lin_a  # the only one
+    both_far = ct.Branch(points=[point(1.0, None), point(2.0, lin_b)])
+    assert _start_of_row(both_far, 1.25)[1] is lin_b

@@ -116,9 +116,10 @@ class ContinuationSweepSettings:
     )
     special_starts: bool = True
     #: Largest distance of a row's sampled orbit from the orbit (max norm of the scaled states,
-    #: estimated by its Newton step): ten times the continuation's own tolerance and a tenth of
-    #: the 0.1 % within which the rows must equal time marching (docs/periodic-orbits.md).
-    row_tolerance: float = 1e-4
+    #: estimated by its Newton step): the continuation's own tolerance, so that rows are orbits
+    #: as accurate as its points (1e-4 let small first harmonics differ from time marching by
+    #: up to 2.2e-3 of their amplitude; docs/periodic-orbits.md).
+    row_tolerance: float = 1e-5
     #: Forcing periods time-marched from a start state before Newton takes over, at most; fewer
     #: where ``start_decay`` settling times of the system at rest are shorter, but no fewer than
     #: ``min_start_periods`` (:meth:`ContinuationMethod.start_periods`).
@@ -432,7 +433,8 @@ class ContinuationMethod:
         interpolation between the two continuation points around it, from their states and
         their slopes dx/dlambda (Lagrange through the four nearest points where a slope is
         missing, near a fold). The orbit is sampled from there, and corrected by a chord Newton
-        at the value on the Jacobian of the nearer of those two points, each iterate sampled:
+        at the value on those two points' Jacobians interpolated linearly (the nearer's where
+        one is missing), each iterate sampled:
         the first sampled orbit whose Newton step (the estimate of its distance from the orbit)
         is within ``row_tolerance`` is the row. Rows are independent of each
         other and run on ``workers`` threads (the integrations release the GIL).
@@ -506,7 +508,8 @@ def _same_orbit(s: cont.ContinuationSettings) -> float:
 
 def _start_of_row(branch: cont.Branch, value: float) -> tuple[np.ndarray, cont.Linearisation | None]:
     """The interpolated orbit of a piece of a branch (monotone in the parameter) at ``value``
-    and the linearisation of the nearer of the two continuation points around it
+    and a Jacobian for its chord Newton: that of the two continuation points around it,
+    interpolated linearly in the parameter where both have one, else the nearer's
     (:meth:`ContinuationMethod.rows`)."""
     points = branch.points
     lam = branch.parameters
@@ -521,6 +524,14 @@ def _start_of_row(branch: cont.Branch, value: float) -> tuple[np.ndarray, cont.L
     h = b.parameter - a.parameter
     if h == 0.0:
         return near.x.copy(), lin
+    if a.linearisation is not None and b.linearisation is not None:
+        # the Jacobian interpolated too: off by O(h^2) instead of O(h), so the chord contracts more
+        w = (value - a.parameter) / h
+        lin = cont.Linearisation(
+            (1.0 - w) * a.linearisation.jacobian + w * b.linearisation.jacobian,
+            (1.0 - w) * a.linearisation.parameter_derivative + w * b.linearisation.parameter_derivative,
+            None,
+        )
     if a.slope is None or b.slope is None:
         return _interpolate(lam, branch.states, value), lin
     tau = (value - a.parameter) / h
