@@ -148,7 +148,7 @@ def test_threads_change_no_result() -> None:
     those of one thread, exactly."""
     hydraulic = _road("hydraulic")
     points = [("hydraulic", f) for f in (9.0, 9.5, 10.0, 10.5)]
-    split = ContinuationSweepSettings(split_points=2)  # the halves too
+    split = ContinuationSweepSettings(split_points=2)  # the segments too
     one = list(ContinuationMethod(settings=split).with_workers(1).solve(hydraulic, points))
     two = list(ContinuationMethod(settings=split).with_workers(2).solve(hydraulic, points))
     for a, b in zip(one, two, strict=True):
@@ -187,8 +187,8 @@ class Hardening:
         return PointRecord(ok, "", response.periods, response.period_multiple, response.steps, response.harmonics(1))
 
 
-def test_the_halves_give_the_orbits_of_one_continuation() -> None:
-    """Continued in two halves from rest at the ends and in the middle, the sweep has the
+def test_the_segments_give_the_orbits_of_one_continuation() -> None:
+    """Continued in four segments from rest at the ends and at the inner bounds, the sweep has the
     orbits (amplitude and stability) of the curve continued across it from the low end, three
     in the fold region; each to the Newton tolerance (1e-9 on the scaled state)."""
     source = Hardening()

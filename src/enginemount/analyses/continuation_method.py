@@ -25,9 +25,10 @@ continuation (:mod:`enginemount.solvers.continuation`), docs/periodic-orbits.md:
 The starts and the rows are independent computations and run on ``workers`` threads (the
 sweep's scheduler sets them, :meth:`ContinuationMethod.with_workers`); from
 ``split_points`` requested points on, the interval is cut into ``segments`` parts, rest at each
-inner bound is a start too, and the parts are continued at once (:meth:`ContinuationMethod._segments`). A branch whose
-system is affine (a vehicle on rubber mounts) has one orbit per value, computed exactly in the
-frequency domain (:meth:`ContinuationMethod.affine_rows`, :mod:`enginemount.solvers.affine`).
+inner bound is a start too, and the parts are continued at once
+(:meth:`ContinuationMethod._segments`). A branch whose system is affine (a vehicle on rubber
+mounts) has one orbit per value, computed exactly in the frequency domain
+(:meth:`ContinuationMethod.affine_rows`, :mod:`enginemount.solvers.affine`).
 docs/periodic-orbits.md, "The continuation method of the sweeps".
 
 A point's record (:class:`~enginemount.analyses.points.PointRecord`) is the orbit a sweep
@@ -156,7 +157,7 @@ class ContinuationMethod:
     sequential: bool = True
     parallel: bool = True
     settings: ContinuationSweepSettings = field(default_factory=ContinuationSweepSettings)
-    #: Threads for a branch's starts, halves and rows; the sweep's scheduler sets it from its
+    #: Threads for a branch's starts, segments and rows; the sweep's scheduler sets it from its
     #: ``workers`` when it runs the tasks in this process (:meth:`with_workers`).
     workers: int = 1
 
@@ -243,20 +244,18 @@ class ContinuationMethod:
         inner = len(bounds) - 2  # rest at each inner bound too: the segments are continued at once
         for bound in bounds[1:-1]:
             jobs.append((_at(ends[0][0], bound), bound, high, starts[0][0], starts[0][1]))
+        # an inner start only cuts the work: its orbit must be the one the curve from below
+        # arrives on, or it is dropped (_segments), so it marches the fewest periods
+        periods = [None] * (len(jobs) - inner) + [self.settings.min_start_periods] * inner
 
-        inner_jobs = {id(job) for job in jobs[len(jobs) - inner :]}
-
-        def start(job: tuple[Key, float, float, str, np.ndarray]) -> tuple[Any, list[str]]:
-            point, begin, _, name, state = job
+        def start(task: tuple[tuple[Key, float, float, str, np.ndarray], int | None]) -> tuple[Any, list[str]]:
+            (point, begin, _, name, state), length = task
             own: list[str] = []
-            # an inner start only cuts the work: its orbit must be the one the curve from below
-            # arrives on, or it is dropped (_segments), so it marches the fewest periods
-            periods = self.settings.min_start_periods if id(job) in inner_jobs else None
             label = f"{name} at {begin:g}"
-            return self._start_orbit(problem, shooting, point, begin, state, s, own, label, periods), own
+            return self._start_orbit(problem, shooting, point, begin, state, s, own, label, length), own
 
         # the start orbits are independent time-marching runs: all at once, on the workers
-        started = self._map(start, jobs)
+        started = self._map(start, list(zip(jobs, periods, strict=True)))
         given: list[tuple[str, cont.Branch]] | None = None
         if inner and started[0][0] is not None:
             # the inner starts that found an orbit of the first's period cut the interval
@@ -524,17 +523,16 @@ def _start_of_row(branch: cont.Branch, value: float) -> tuple[np.ndarray, cont.L
     h = b.parameter - a.parameter
     if h == 0.0:
         return near.x.copy(), lin
+    tau = (value - a.parameter) / h
     if a.linearisation is not None and b.linearisation is not None:
         # the Jacobian interpolated too: off by O(h^2) instead of O(h), so the chord contracts more
-        w = (value - a.parameter) / h
         lin = cont.Linearisation(
-            (1.0 - w) * a.linearisation.jacobian + w * b.linearisation.jacobian,
-            (1.0 - w) * a.linearisation.parameter_derivative + w * b.linearisation.parameter_derivative,
+            (1.0 - tau) * a.linearisation.jacobian + tau * b.linearisation.jacobian,
+            (1.0 - tau) * a.linearisation.parameter_derivative + tau * b.linearisation.parameter_derivative,
             None,
         )
     if a.slope is None or b.slope is None:
         return _interpolate(lam, branch.states, value), lin
-    tau = (value - a.parameter) / h
     h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
     h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
     return h00 * a.x + h10 * h * a.slope + h01 * b.x + h11 * h * b.slope, lin
