@@ -148,13 +148,15 @@ def cluster(folder: Path) -> Iterator[Any]:
 
 @pytest.fixture(scope="module")
 def killed_and_resumed(folder: Path, cluster: Any) -> dict[str, Any]:
-    """Run the small study, SIGKILL it once 2 designs are in study.csv, then resume it."""
+    """Run the small study, SIGKILL it once a design is in study.csv, then resume it (the client
+    writes the first result at once, the next ones after 19 times that write's own time, so the
+    kill comes between two writes: src/enginemount/studies/runner.py)."""
     out = folder / "killed"
     address = cluster.scheduler_address
     process = _cli("study", "run", str(folder / "small.toml"), "--out", str(out), "--scheduler", address,
                    start_new_session=True)  # fmt: skip
     deadline = time.monotonic() + 240
-    while len(_rows(out / "study.csv")) < 2:
+    while len(_rows(out / "study.csv")) < 1:
         assert process.poll() is None, process.communicate()
         assert time.monotonic() < deadline, "the study did not start"
         time.sleep(0.01)
@@ -180,7 +182,7 @@ def test_killed_study_resumes_without_losing_or_repeating_a_design(killed_and_re
     out, before = run["out"], run["before"]
     assert run["code"] == 0, run["stderr"]
     committed = int(np.sum(run["status_before"] != 0))
-    assert 2 <= len(before) <= committed < N_SMALL, "the kill came after the study had finished: make it longer"
+    assert 1 <= len(before) <= committed < N_SMALL, "the kill came after the study had finished: make it longer"
     # the resume computed exactly the designs the killed run had not committed
     assert f"{N_SMALL - committed} design(s) computed, {committed} already done, 0 failed of {N_SMALL}" in run["stdout"]
     rows = _rows(out / "study.csv")

@@ -119,3 +119,38 @@ def test_check_output(study: tuple[StudySpec, Designs], tmp_path: Path) -> None:
     assert _rows(tmp_path / "half") == []
     with pytest.raises(InputError, match="already holds a study"):
         check_output(spec, tmp_path / "half", False)
+
+
+@pytest.mark.parametrize("live", [64, 1])
+def test_designs_share_chunks_written_whole_across_a_resume(
+    study: tuple[StudySpec, Designs], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, live: int
+) -> None:
+    """Two designs per chunk (5 designs: chunks {0, 1}, {2, 3}, {4}); written out of order, with a
+    reopen between, and with one chunk held in memory at most (``live = 1``): every design keeps
+    its own values, and the store keeps only the chunks that still have a pending design."""
+    import zarr
+
+    from enginemount.studies import store as store_module
+
+    monkeypatch.setattr(store_module, "DESIGN_CHUNK", 2)
+    monkeypatch.setattr(store_module, "_LIVE_CHUNKS", live)
+    spec, designs = study
+    folder = tmp_path / "out"
+    store = StudyStore.create(folder, spec, designs)
+    metric = folder / "study.zarr" / "engine_mode_1_hz"
+    assert zarr.open_array(str(metric), mode="r").chunks == (2,)
+    assert not (metric / "c").exists()  # a new store is metadata only: every chunk its fill value
+    store.write_many([(_result(designs, 3, spec), None), (_result(designs, 0, spec), None)])
+    store.write(_result(designs, 2, spec), None)  # chunk 1: with live = 1 read again from disk, d0003 in it
+    store.write(_result(designs, 4, spec), None)
+    assert sorted(store._chunks["engine_mode_1_hz"]) == ([0] if live > 1 else [])  # chunks 1 and 2 are done
+    reopened = StudyStore.reopen(folder, spec, designs)
+    assert reopened.pending() == [1]
+    reopened.write(_result(designs, 1, spec, failed=True), None)  # chunk 0 read from disk, d0000 in it
+    assert reopened._chunks["engine_mode_1_hz"] == {}
+    dataset = open_results(folder)
+    assert dataset["status"].values.tolist() == [1, 2, 1, 1, 1]
+    assert dataset["engine_mode_1_hz"].values[[0, 2, 3, 4]].tolist() == [4.0, 6.0, 7.0, 8.0]
+    assert np.isnan(dataset["engine_mode_1_hz"].values[1])
+    assert dataset["seconds"].values.tolist() == [0.5, 1.5, 2.5, 3.5, 4.5]
+    assert [r["design"] for r in _rows(folder)] == ["d0000", "d0002", "d0003", "d0004", "d0001"]

@@ -132,7 +132,7 @@ def read_study_folder(directory: str | Path) -> StudyFolder:
         raise InputError(f"{identity_path}: not a study identity (missing {exc})") from None
     metrics = tuple(study.get("metrics", []))
     try:
-        # chunks=None: numpy arrays, not dask (a study stores one chunk per design)
+        # chunks=None: numpy arrays, not dask (a study stores 32 designs per chunk)
         with xr.open_zarr(str(folder / ZARR_STORE), consolidated=False, chunks=None) as dataset:
             status = np.asarray(dataset["status"].values, dtype=np.int8)
             values = np.column_stack([np.asarray(dataset[v].values, dtype=float) for v in variables])

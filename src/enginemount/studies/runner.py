@@ -1,14 +1,17 @@
 """Running a study on dask.distributed (docs/studies.md, "Running a study").
 
-:func:`run_study` samples the designs, checks or creates the output folder
-(:class:`~enginemount.studies.store.StudyStore`), sends every design not yet done as one task
-(:func:`~enginemount.studies.evaluate.evaluate_design`, ``client.submit``) and stores each
-result as it comes back (``as_completed``), in the order they finish: all results that have
-come in since the last write are written together, so a client slower than its workers
-catches up. The cluster is, by
-default, a ``LocalCluster`` of worker processes with one thread each (the compiled code is
-loaded from its on-disk cache by each worker), or an existing cluster given by its scheduler's
-address or a ``distributed.Client``.
+:func:`run_study` samples the designs, checks the output folder, sends every design not yet
+done as one task (:func:`~enginemount.studies.evaluate.evaluate_design`, ``client.submit``),
+creates the store (:class:`~enginemount.studies.store.StudyStore`) while the workers start on
+them, and stores the results as they come back (``as_completed``), in the order they finish.
+A result is written at once when the time since the last write is at least 19 times that
+write's own time (:data:`WRITE_SHARE`, 5 %); else it waits, with those that come in meanwhile,
+until then (or until every design is in), and they are written together: a write costs the
+client about the same for one design as for many, and the client shares the machine with the
+workers (docs/studies.md, "Running a study"). The cluster is, by default, a ``LocalCluster``
+of worker processes with one thread each (the compiled code is loaded from its on-disk cache by
+each worker), or an existing cluster given by its scheduler's address or a
+``distributed.Client``.
 """
 
 from __future__ import annotations
@@ -25,10 +28,15 @@ from pathlib import Path
 from typing import Any
 
 from enginemount.errors import InputError
-from enginemount.studies.designs import sample
+from enginemount.studies.designs import Designs, sample
 from enginemount.studies.evaluate import FAILED, DesignResult, evaluate_design
 from enginemount.studies.spec import StudySpec
 from enginemount.studies.store import FAILURES_FILE, IDENTITY_FILE, StudyStore, existing_outputs
+
+#: The largest share of the client's time spent writing results (module docstring).
+WRITE_SHARE = 0.05
+#: How often the client looks for finished designs while results wait to be written [s].
+_POLL_S = 0.02
 
 
 @dataclass(frozen=True)
@@ -151,40 +159,21 @@ def run_study(
     computed = 0
     needs = contextlib.nullcontext(client) if client is not None or not pending else cluster_client(scheduler, workers)
     with needs as active:
-        if store is None:
-            store = StudyStore.create(folder, spec, designs)
+        futures = _submit(active, spec, designs, pending) if pending else {}
+        try:
+            if store is None:  # while the workers start on the first designs
+                store = StudyStore.create(folder, spec, designs)
+        except BaseException:
+            active.cancel(list(futures))
+            raise
         if progress is not None:
             progress(0, len(pending))
-        if pending:
-            from distributed import as_completed
-
-            spec_future = active.scatter(spec, broadcast=True, hash=False)
-            run = uuid.uuid4().hex[:8]
-            futures: dict[Any, int] = {}
-            for k in pending:
-                design = designs.ids[k]
-                future = active.submit(
-                    evaluate_design, spec_future, design, designs.row(k, spec), key=f"design-{design}-{run}", pure=False
-                )
-                futures[future] = k
-            for batch in as_completed(list(futures)).batches():
-                finished = []
-                for future in batch:
-                    k = futures.pop(future)
-                    try:
-                        result = future.result()
-                    except Exception as exc:  # the task itself died (a worker lost): recorded as failed
-                        result = DesignResult(
-                            designs.ids[k], designs.row(k, spec), FAILED,
-                            f"the task failed: {type(exc).__name__}: {exc}", dict.fromkeys(spec.metrics, math.nan),
-                        )  # fmt: skip
-                    finished.append((result, result.vehicle_file or None))
-                    future.release()
-                store.write_many(finished)
-                for _ in finished:  # each design counted, also when several came in one batch
-                    computed += 1
-                    if progress is not None:
-                        progress(computed, len(pending))
+        for finished in _finished(futures, designs, spec):
+            store.write_many(finished)
+            for _ in finished:  # each design counted, also when several came in one write
+                computed += 1
+                if progress is not None:
+                    progress(computed, len(pending))
     failures = store.failures()
     return StudySummary(
         total=len(designs.ids),
@@ -195,3 +184,55 @@ def run_study(
         failures=failures,
         failures_path=folder / FAILURES_FILE if failures else None,
     )
+
+
+def _submit(client: Any, spec: StudySpec, designs: Designs, pending: list[int]) -> dict[Any, int]:
+    """Every pending design as one task (``evaluate_design``), by future."""
+    spec_future = client.scatter(spec, broadcast=True, hash=False)
+    run = uuid.uuid4().hex[:8]
+    futures: dict[Any, int] = {}
+    for k in pending:
+        design = designs.ids[k]
+        future = client.submit(
+            evaluate_design, spec_future, design, designs.row(k, spec), key=f"design-{design}-{run}", pure=False
+        )
+        futures[future] = k
+    return futures
+
+
+def _finished(
+    futures: dict[Any, int], designs: Designs, spec: StudySpec
+) -> Iterator[list[tuple[DesignResult, str | None]]]:
+    """The results as they finish, in groups to write: a result is written at once if the time
+    since the last write is at least that write's own time x (1 / :data:`WRITE_SHARE` - 1), else
+    with those that come in until then (and the last ones when every design is in). A task that
+    died (its worker lost) is a failed design."""
+    if not futures:
+        return
+    from distributed import as_completed
+
+    done = as_completed(list(futures))
+    waiting: list[tuple[DesignResult, str | None]] = []
+    wait = 0.0  # after the last write, before the next [s]
+    last_write = -math.inf
+    while waiting or not done.is_empty():
+        batch = done.next_batch(block=not waiting)
+        for future in batch:
+            k = futures.pop(future)
+            try:
+                result = future.result()
+            except Exception as exc:  # the task itself died (a worker lost): recorded as failed
+                result = DesignResult(
+                    designs.ids[k], designs.row(k, spec), FAILED,
+                    f"the task failed: {type(exc).__name__}: {exc}", dict.fromkeys(spec.metrics, math.nan),
+                )  # fmt: skip
+            waiting.append((result, result.vehicle_file or None))
+            future.release()
+        if waiting and (time.perf_counter() - last_write >= wait or done.is_empty()):
+            start = time.perf_counter()
+            yield waiting  # the caller writes them: the time until it comes back is the write's
+            waiting = []
+            last_write = time.perf_counter()
+            wait = (last_write - start) * (1.0 / WRITE_SHARE - 1.0)
+        elif not batch:
+            time.sleep(_POLL_S)

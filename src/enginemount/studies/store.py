@@ -9,6 +9,12 @@ is listed exactly once whatever moment a previous run was killed at.
 A design is committed by writing its ``status`` in ``study.zarr`` (its data and, if it failed,
 its ``failures.csv`` line go first; its ``study.csv`` row after): a design whose status is still
 0 (pending) is computed again on a resume, one whose status is 1 (done) or 2 (failed) never.
+
+The store holds :data:`DESIGN_CHUNK` designs per chunk. A new store is written as metadata only
+(a chunk never written reads as its array's fill value: NaN, or 0 for the status and converged
+flags), and a write sends whole chunks: the store keeps in memory the chunks that still have a
+pending design, so that writing a design costs one chunk per array whatever the batch, instead
+of one chunk per design and array (docs/studies.md, "Running a study", has the figures).
 """
 
 from __future__ import annotations
@@ -41,6 +47,10 @@ DESIGNS_FOLDER = "designs"
 OUTPUTS = (SPEC_FILE, IDENTITY_FILE, ZARR_STORE, CSV_FILE, FAILURES_FILE, DESIGNS_FOLDER)
 
 PENDING, DONE, FAILED_STATUS = 0, 1, 2
+#: Designs per chunk of every array on ``design`` in ``study.zarr`` (module docstring).
+DESIGN_CHUNK = 32
+#: Chunks per array the store keeps in memory at most; one dropped is read again when needed.
+_LIVE_CHUNKS = 64
 #: Differences a refused resume lists before "and N more".
 _SHOWN = 8
 _AXES = ("u", "v", "w")
@@ -139,6 +149,10 @@ class StudyStore:
         self.group: Any = zarr.open_group(str(folder / ZARR_STORE), mode="r+", zarr_format=3)
         self.arrays: dict[str, Any] = {name: self.group[name] for name in self.group.array_keys()}
         self.columns = csv_columns(spec)
+        # the chunks held in memory, by array and chunk index (module docstring), and those known
+        # never to have been written (all of a new store's; none of a reopened one's)
+        self._chunks: dict[str, dict[int, np.ndarray]] = {}
+        self._unwritten: set[tuple[str, int]] = set()
 
     # ------------------------------------------------------------------ creating and reopening
     @classmethod
@@ -154,12 +168,19 @@ class StudyStore:
             if (target / leftover).exists():
                 (target / leftover).unlink()
         template = _template(spec, designs)
-        encoding = {name: {"chunks": (1, *template[name].shape[1:])} for name in template.data_vars}
+        chunk = min(DESIGN_CHUNK, len(designs.ids))
+        encoding: dict[str, dict[str, Any]] = {}
+        pending = [str(name) for name in template.data_vars if name != "unit_sample"]
+        for name in template.data_vars:
+            encoding[str(name)] = {"chunks": (chunk, *template[name].shape[1:])}
+        for name in pending:  # every design pending: metadata only, the fill value read back
+            encoding[name]["fill_value"] = template[name].values.flat[0]
+            template[name] = template[name].chunk({"design": chunk})
         partial = target / f".{ZARR_STORE}.part"
         for stale in (partial, target / ZARR_STORE):
             if stale.exists():
                 shutil.rmtree(stale)
-        template.to_zarr(str(partial), mode="w-", encoding=encoding, consolidated=False, zarr_format=3)
+        template.to_zarr(str(partial), mode="w-", encoding=encoding, consolidated=False, zarr_format=3, compute=False)
         os.replace(partial, target / ZARR_STORE)
         with atomic_path(target / CSV_FILE) as temporary, temporary.open("w", newline="") as handle:
             csv.writer(handle).writerow(csv_columns(spec))
@@ -167,7 +188,9 @@ class StudyStore:
             temporary.write_text(spec.text)
         with atomic_path(target / IDENTITY_FILE) as temporary:
             temporary.write_text(json.dumps(identity(spec, designs), indent=1) + "\n")
-        return cls(target, spec, designs, np.zeros(len(designs.ids), dtype=np.int8))
+        store = cls(target, spec, designs, np.zeros(len(designs.ids), dtype=np.int8))
+        store._unwritten = {(name, c) for name in pending for c in range(store.arrays[name].cdata_shape[0])}
+        return store
 
     @classmethod
     def reopen(cls, folder: str | Path, spec: StudySpec, designs: Designs) -> StudyStore:
@@ -247,16 +270,52 @@ class StudyStore:
                     put("engine_amplitude", k, self._by_quantity(data, data.amplitude, "engine"))
                     put("engine_phase_deg", k, self._by_quantity(data, data.phase_deg, "engine"))
                 put(f"{name}_converged", k, data.converged.astype(np.int8))
-        _set_rows(self.arrays, columns)
+        self._set_rows(columns)
         failed = [result for result, _ in finished if result.status == FAILED]
         if failed:
             _append(self.folder / FAILURES_FILE, ["design", "message"], [[r.design, r.message] for r in failed])
         commits = [(self.index[r.design], FAILED_STATUS if r.status == FAILED else DONE) for r, _ in finished]
-        _set_rows(self.arrays, {"status": commits})
+        self._set_rows({"status": commits})
         for k, status in commits:
             self.status[k] = status
+        self._drop_finished_chunks()
         rows = [self._row(self.index[r.design], r.metrics, r.status, r.message, r.seconds) for r, _ in finished]
         _append(self.folder / CSV_FILE, None, rows)
+
+    # ------------------------------------------------------------------ whole chunks
+    def _chunk(self, name: str, c: int) -> np.ndarray:
+        """Chunk ``c`` of array ``name`` as held in memory: read (or, never written, filled) on first use."""
+        held = self._chunks.setdefault(name, {})
+        if c not in held:
+            if len(held) >= _LIVE_CHUNKS:
+                del held[next(iter(held))]  # the oldest; on disk as held, so read again when needed
+            array = self.arrays[name]
+            rows = slice(c * array.chunks[0], min((c + 1) * array.chunks[0], array.shape[0]))
+            if (name, c) in self._unwritten:
+                held[c] = np.full((rows.stop - rows.start, *array.shape[1:]), array.fill_value, dtype=array.dtype)
+            else:
+                held[c] = np.asarray(array[rows], dtype=array.dtype)
+        return held[c]
+
+    def _set_rows(self, columns: dict[str, list[tuple[int, Any]]]) -> None:
+        """Set row k of each named array to its value, writing every chunk touched once, whole."""
+        touched: dict[tuple[str, int], np.ndarray] = {}
+        for name, items in columns.items():
+            size = self.arrays[name].chunks[0]
+            for k, value in items:
+                c = k // size
+                chunk = self._chunk(name, c)
+                chunk[k - c * size] = value
+                touched[name, c] = chunk
+        _write_chunks(self.arrays, touched)
+        self._unwritten.difference_update(touched)
+
+    def _drop_finished_chunks(self) -> None:
+        """Forget the chunks whose designs are all committed: no write will touch them again."""
+        for name, held in self._chunks.items():
+            size = self.arrays[name].chunks[0]
+            for c in [c for c in held if not np.any(self.status[c * size : (c + 1) * size] == PENDING)]:
+                del held[c]
 
     def _mounts(self) -> list[str]:
         return list(self.spec.vehicle_table.get("mounts", {}))
@@ -390,18 +449,18 @@ def _quantities(spec: StudySpec) -> tuple[list[str], list[str]]:
     return vm.output_names(model), vm.output_units(model)
 
 
-def _set_rows(arrays: dict[str, Any], columns: dict[str, list[tuple[int, Any]]]) -> None:
-    """Set row k of each named array to its value: every (array, row) chunk written at once,
-    concurrently, in one round trip to zarr's event loop (one call per array and row costs a
-    round trip each, about 14 ms, which made the client slower than two workers)."""
+def _write_chunks(arrays: dict[str, Any], chunks: dict[tuple[str, int], np.ndarray]) -> None:
+    """Write each (array, chunk index) -> values, all concurrently in one round trip to zarr's
+    event loop (a round trip per chunk costs about 14 ms, which made the client slower than two
+    workers)."""
     from zarr.core.sync import sync
 
     async def write_all() -> None:
         writes = []
-        for name, items in columns.items():
+        for (name, c), values in chunks.items():
             array = arrays[name]
-            for k, value in items:
-                writes.append(array.async_array.setitem(k, np.asarray(value, dtype=array.dtype)))
+            start = c * array.chunks[0]
+            writes.append(array.async_array.setitem(slice(start, start + values.shape[0]), values))
         await asyncio.gather(*writes)
 
     sync(write_all())
