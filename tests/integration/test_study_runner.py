@@ -55,8 +55,8 @@ def client() -> Iterator[Any]:
         yield active
 
 
-def _task(design: str, fail: bool) -> DesignResult:
-    time.sleep(TASK_S)
+def _task(design: str, fail: bool, seconds: float = TASK_S) -> DesignResult:
+    time.sleep(seconds)
     if fail:
         raise RuntimeError("worker lost")
     return DesignResult(design, {}, OK, "", {"engine_mode_1_hz": 1.0}, vehicle_file=f"# {design}\n")
@@ -83,6 +83,22 @@ def test_results_wait_while_the_last_write_is_recent(
     assert sorted(d for g in groups for d in g) == list(study[1].ids)
     assert len(groups) <= 5, groups
     assert max(len(g) for g in groups[:-1]) >= 2, groups
+
+
+def test_a_result_waits_no_longer_than_the_wait_when_no_other_comes(
+    client: Any, study: tuple[StudySpec, Designs], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Results at 0.05, 0.10 and 0.60 s, a write of 0.05 s at a 25 % share: the second waits
+    until 0.25 s and is written alone, not held until the third comes."""
+    monkeypatch.setattr(runner, "WRITE_SHARE", 0.25)
+    spec, designs = study
+    seconds = [TASK_S, TASK_S, 0.5]
+    futures = {client.submit(_task, designs.ids[k], False, seconds[k], pure=False): k for k in range(3)}
+    groups = []
+    for group in runner._finished(futures, designs, spec):
+        groups.append([result.design for result, _ in group])
+        time.sleep(TASK_S)
+    assert groups == [[designs.ids[0]], [designs.ids[1]], [designs.ids[2]]]
 
 
 def test_with_free_writes_every_result_is_written_as_it_comes(
