@@ -14,7 +14,9 @@ The store holds :data:`DESIGN_CHUNK` designs per chunk. A new store is written a
 (a chunk never written reads as its array's fill value: NaN, or 0 for the status and converged
 flags), and a write sends whole chunks: the store keeps in memory the chunks that still have a
 pending design, so that writing a design costs one chunk per array whatever the batch, instead
-of one chunk per design and array (docs/studies.md, "Running a study", has the figures).
+of one chunk per design and array (docs/studies.md, "Running a study", has the figures). zarr's
+local store writes a chunk to a temporary file and renames it into place, so a kill in the
+middle of a write leaves the chunk as it was, with the designs committed in it before.
 """
 
 from __future__ import annotations
