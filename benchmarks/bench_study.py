@@ -1,7 +1,7 @@
 """Benchmark: design studies on dask.distributed, 1 against 2 workers (run by hand, not in the tests).
 
     python benchmarks/bench_study.py [--quick] [--designs 200] [--nonlinear-designs 100]
-                                     [--nonlinear-points 5] [--json FILE]
+                                     [--nonlinear-points 5] [--repeat 3] [--json FILE]
 
 On the default vehicle ``paper``, a Latin hypercube over the three mounts' axial rates
 (rates[2], +-30 % of the default's), every design evaluated as one task of
@@ -10,8 +10,10 @@ On the default vehicle ``paper``, a Latin hypercube over the three mounts' axial
 (a) the linear study: ``modes``, ``static``, the linear road sweep (5 mm in-phase, 5-15 Hz,
     21 points) and the design metrics (engine modes, static deflection, peak transmitted force,
     torque roll axis), ``--designs`` designs (200) on a local cluster of 1 worker process and of
-    2; it prints each wall time, designs per second and the parallel efficiency
-    E = T1 / (2 T2) (the target is at least 80 %);
+    2, both kept up, ``--repeat`` times each (3), alternately: 1, 2, 1, 2, ... so that a drift of
+    the machine's speed hits both alike; it prints each wall time and designs per second, and
+    the parallel efficiency E = T1 / (2 T2) from the median times (and pair by pair; the target
+    is at least 80 %);
 It also measures the machine's own ceiling: two processes of a pure Python loop against one
 (on two independent cores 100 %; a shared or throttled machine gives less, and a study cannot
 do better than its machine).
@@ -27,23 +29,28 @@ from its cache), before the clock starts: the times are the study's, not the clu
 The load average of the machine is printed beside the times (a shared machine makes the
 efficiency look worse than it is), and so are the mean time of one design's evaluation on a
 worker and how busy the workers were (the sum of the evaluations' times over workers x wall
-time): with the workers busy near 100 %, an efficiency below it comes from each evaluation
-running slower (cores shared with other work), not from the scheduling. ``--quick`` runs 40
-linear designs and 10 nonlinear ones on 3 frequencies. The last line is
+time), and the CPU time of the benchmark's own process (the client, and the local cluster's
+scheduler, which share the machine with the workers): with the workers busy near 100 %, an
+efficiency below it comes from each evaluation running slower (cores shared with other work,
+the client's included), not from the scheduling. ``--quick`` runs 40 linear designs and 10
+nonlinear ones on 3 frequencies. The last line is
 ``efficiency: <E> linear_designs_per_s_2w: <rate> nonlinear_s: <seconds>``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import json
 import logging
 import math
 import os
 import platform
+import statistics
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -101,23 +108,32 @@ def _warm(client: Any, spec: StudySpec) -> None:
         future.result()
 
 
-def timed_run(spec: StudySpec, workers: int) -> dict[str, Any]:
-    """One study on a fresh local cluster of ``workers`` processes: wall time, rate, load."""
+@contextlib.contextmanager
+def cluster(spec: StudySpec, workers: int) -> Iterator[Any]:
+    """A client on a fresh local cluster of ``workers`` processes, every worker warmed up."""
     from distributed import Client, LocalCluster
-
-    from enginemount.studies.runner import run_study
 
     with (
         LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                     silence_logs=logging.ERROR) as cluster,
-        Client(cluster) as client,
-        tempfile.TemporaryDirectory() as folder,
+                     silence_logs=logging.ERROR) as local,
+        Client(local) as client,
     ):  # fmt: skip
         _warm(client, spec)
+        yield client
+
+
+def timed_run(spec: StudySpec, client: Any) -> dict[str, Any]:
+    """One study on the cluster of ``client``: wall time, rate, how busy, the client's CPU, load."""
+    from enginemount.studies.runner import run_study
+
+    workers = len(client.scheduler_info()["workers"])
+    with tempfile.TemporaryDirectory() as folder:
         load_before = os.getloadavg()[0]
         start = time.perf_counter()
+        cpu = time.process_time()
         summary = run_study(spec, Path(folder) / "study", client=client)
         seconds = time.perf_counter() - start
+        client_cpu = time.process_time() - cpu
         load_after = os.getloadavg()[0]
         with (Path(folder) / "study" / "study.csv").open() as handle:
             busy = sum(float(row["seconds"]) for row in csv.DictReader(handle))
@@ -129,8 +145,29 @@ def timed_run(spec: StudySpec, workers: int) -> dict[str, Any]:
         "designs_per_s": round(summary.total / seconds, 3),
         "mean_design_s": round(busy / summary.total, 4),
         "worker_busy": round(busy / (workers * seconds), 4),
+        "client_cpu_s": round(client_cpu, 3),
         "load_average_1min": [round(load_before, 2), round(load_after, 2)],
     }
+
+
+def interleaved(spec: StudySpec, repeat: int) -> dict[int, list[dict[str, Any]]]:
+    """The study ``repeat`` times on 1 worker and on 2, alternately, on two clusters kept up
+    (the machine's speed drifts: each pair is measured at about the same time)."""
+    runs: dict[int, list[dict[str, Any]]] = {1: [], 2: []}
+    with cluster(spec, 1) as one, cluster(spec, 2) as two:
+        for _ in range(repeat):
+            for workers, client in ((1, one), (2, two)):
+                r = timed_run(spec, client)
+                runs[workers].append(r)
+                print(
+                    f"linear study, {r['designs']} designs on {workers} worker(s): {r['seconds']:.2f} s, "
+                    f"{r['designs_per_s']:.2f} designs/s, {r['mean_design_s']:.3f} s per design on a worker, "
+                    f"workers busy {100 * r['worker_busy']:.0f} %, the client's process {r['client_cpu_s']:.2f} s of "
+                    f"CPU (load {r['load_average_1min'][0]:.1f} -> {r['load_average_1min'][1]:.1f}), "
+                    f"{r['failed']} failed",
+                    flush=True,
+                )
+    return runs
 
 
 def _loop(n: int) -> float:
@@ -169,6 +206,7 @@ def main() -> None:
     parser.add_argument("--designs", type=int, default=200, help="designs of the linear study")
     parser.add_argument("--nonlinear-designs", type=int, default=100, help="designs of the nonlinear study")
     parser.add_argument("--nonlinear-points", type=int, default=5, help="frequencies of the nonlinear road sweep")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of the linear study on each cluster, alternated")
     parser.add_argument("--json", metavar="FILE", help="write the numbers as JSON")
     args = parser.parse_args()
     if args.quick:
@@ -176,24 +214,22 @@ def main() -> None:
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     print(f"machine: {platform.node()}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
     linear = study(args.designs, False, 0)
-    runs = {}
-    for workers in (1, 2):
-        runs[workers] = timed_run(linear, workers)
-        r = runs[workers]
-        print(
-            f"linear study, {r['designs']} designs on {workers} worker(s): {r['seconds']:.2f} s, "
-            f"{r['designs_per_s']:.2f} designs/s, {r['mean_design_s']:.3f} s per design on a worker, workers busy "
-            f"{100 * r['worker_busy']:.0f} % (load {r['load_average_1min'][0]:.1f} -> "
-            f"{r['load_average_1min'][1]:.1f}), {r['failed']} failed"
-        )
-    efficiency = runs[1]["seconds"] / (2 * runs[2]["seconds"])
+    runs = interleaved(linear, args.repeat)
+    pairs = [a["seconds"] / (2 * b["seconds"]) for a, b in zip(runs[1], runs[2], strict=True)]
+    median = {w: statistics.median(r["seconds"] for r in runs[w]) for w in (1, 2)}
+    efficiency = median[1] / (2 * median[2])
     ceiling = machine_ceiling()
-    print(f"parallel efficiency on 2 workers: {100 * efficiency:.1f} % (target >= 80 %)")
+    print(
+        f"parallel efficiency on 2 workers: {100 * efficiency:.1f} % from the median times {median[1]:.2f} s and "
+        f"{median[2]:.2f} s (target >= 80 %); pair by pair {', '.join(f'{100 * e:.1f} %' for e in pairs)}"
+    )
     print(
         f"machine ceiling: two processes of a pure Python loop run at {100 * ceiling:.0f} % of one "
         f"(the study's efficiency relative to it: {100 * efficiency / ceiling:.0f} %)"
     )
-    nonlinear = timed_run(study(args.nonlinear_designs, True, args.nonlinear_points), 2)
+    nonlinear_spec = study(args.nonlinear_designs, True, args.nonlinear_points)
+    with cluster(nonlinear_spec, 2) as client:
+        nonlinear = timed_run(nonlinear_spec, client)
     print(
         f"nonlinear road-sweep study (time marching, hydraulic mounts, {args.nonlinear_points} frequencies "
         f"6-14 Hz), {nonlinear['designs']} designs on 2 workers: {nonlinear['seconds']:.1f} s, "
@@ -201,7 +237,13 @@ def main() -> None:
         f"{nonlinear['load_average_1min'][1]:.1f}), {nonlinear['failed']} failed"
     )
     result = {
-        "linear": {"1_worker": runs[1], "2_workers": runs[2], "parallel_efficiency": round(efficiency, 4)},
+        "linear": {
+            "1_worker": runs[1],
+            "2_workers": runs[2],
+            "median_seconds": median,
+            "parallel_efficiency": round(efficiency, 4),
+            "pair_efficiencies": [round(e, 4) for e in pairs],
+        },
         "machine_ceiling": round(ceiling, 4),
         "nonlinear": {**nonlinear, "frequencies": args.nonlinear_points, "band_hz": [6.0, 14.0]},
         "quick": args.quick,
@@ -210,7 +252,7 @@ def main() -> None:
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
     print(
-        f"efficiency: {efficiency:.3f} linear_designs_per_s_2w: {runs[2]['designs_per_s']:.3f} "
+        f"efficiency: {efficiency:.3f} linear_designs_per_s_2w: {args.designs / median[2]:.3f} "
         f"nonlinear_s: {nonlinear['seconds']:.1f}"
     )
 
