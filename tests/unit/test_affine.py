@@ -129,3 +129,30 @@ def test_the_orbit_reads_as_a_converged_one_period_run() -> None:
     assert (r.converged, r.status, r.periods, r.period_multiple, r.window_periods) == (True, 0, 1, 1, 1)
     assert (r.change, r.estimate) == (0.0, 0.0)
     assert r.time.shape == (64,) and r.states.shape == (64, 2) and r.outputs.shape == (64, 2)
+
+
+def test_solving_only_the_forced_harmonics_changes_the_vehicle_orbit_at_round_off(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The rubber vehicle under a sine road: its forcing has the mean and the first harmonic,
+    the other 125 of 128 harmonics are the transform's round-off. Solving every harmonic
+    (NEGLIGIBLE_HARMONIC below zero) gives the same orbit to 1e-12 of its largest state, the
+    tolerance being a few thousand round-offs; a threshold that dropped the first harmonic
+    (NEGLIGIBLE_HARMONIC = 1) would leave only the static deflection and fail."""
+    model = vm.build_model(load_vehicle("paper").model, "rubber")
+    scale = vm.state_scales(model, displacement=5e-3, speed=5e-3 * 8 * math.pi)
+
+    def orbit(threshold: float) -> np.ndarray:
+        monkeypatch.setattr(affine, "NEGLIGIBLE_HARMONIC", threshold)
+        p = vm.pack(model, vm.Inputs(engine_speed=None, road=vm.SineInput(5e-3, 4.0, (0.0, 0.0, 0.0, 0.0))))
+        a = affine.state_matrix(vm.rhs, vm.jac, p, scale, 0.25)
+        assert a is not None
+        found = affine.periodic_orbit(vm.rhs, vm.output, a, p, 0.25, len(vm.output_names(model)), 128)
+        assert found is not None
+        return found.response.states
+
+    forced, every = orbit(affine.NEGLIGIBLE_HARMONIC), orbit(-1.0)
+    largest = np.max(np.abs(every), axis=0)  # each state's largest value over the period
+    assert np.max(np.abs(forced - every) / largest) <= 1e-12
+    dynamic = every - every.mean(axis=0)
+    assert np.max(np.abs(orbit(1.0) - orbit(1.0).mean(axis=0))) < 1e-3 * np.max(np.abs(dynamic))

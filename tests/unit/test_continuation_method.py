@@ -283,6 +283,51 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
         np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
 
 
+def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each segment's start is continued to the next bound in its own task, ahead of the other
+    starts; where an inner start finds no orbit (here the one at 2.15 of 1.9-2.4, its time
+    marching made to fail), those curves are not the ones to join: the segments are continued
+    again from the starts that were found, the one below the failed bound up to the next found
+    bound (2.025 to 2.275), and the sweep is the one curve of a continuation across it (to
+    the Newton tolerance, 1e-9, on the scaled state)."""
+    source = Hardening()
+    points = [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)]
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
+        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4,
+    )  # fmt: skip
+    calls: list[tuple[float, float]] = []
+    continue_branch = ct.continue_branch
+
+    def counted(problem, x0, start, stop, settings=None, interval=None):  # type: ignore[no-untyped-def]
+        calls.append((start, stop))
+        return continue_branch(problem, x0, start, stop, settings, interval)
+
+    start_run = Hardening.start_run
+
+    def failing(self: Hardening, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+        response = start_run(self, point, state, max_periods)
+        return replace(response, status=-2) if float(point[1]) == 2.15 else response  # type: ignore[arg-type]
+
+    monkeypatch.setattr(ct, "continue_branch", counted)
+    monkeypatch.setattr(Hardening, "start_run", failing)
+    pieces, _, notes = ContinuationMethod(settings=settings, workers=2).branches(source, points)
+    monkeypatch.undo()
+    assert not notes and len(pieces) == 1  # an inner start only cuts the work: its failure is no note
+    ahead = [(1.9, 2.025), (2.025, 2.15), (2.275, 2.4)]  # with the starts, before the failure is known
+    again = [(1.9, 2.025), (2.025, 2.275), (2.275, 2.4)]
+    assert sorted(calls) == sorted(ahead + again)
+    lam = pieces[0].branch.parameters
+    assert lam[0] == 1.9 and lam[-1] == 2.4 and np.all(np.diff(lam) > 0)
+    assert not np.any(np.isclose(lam, 2.15, rtol=0, atol=1e-12))  # no bound there
+    whole, _, _ = ContinuationMethod(settings=replace(settings, split_points=10**6)).branches(source, points)
+    for value in (2.0, 2.2, 2.4):
+        a = ct.resample(pieces[0].branch, [value], replace(settings.continuation, stability=False))
+        b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
+        np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
+
+
 def test_a_row_starts_from_the_hermite_orbit_and_the_interpolated_jacobian() -> None:
     """Between two continuation points the row's start is the cubic Hermite interpolation of
     their states and slopes (exact for a cubic x(lambda)), and its chord Jacobian the linear

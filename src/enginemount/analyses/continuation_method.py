@@ -254,8 +254,26 @@ class ContinuationMethod:
             label = f"{name} at {begin:g}"
             return self._start_orbit(problem, shooting, point, begin, state, s, own, label, length), own
 
-        # the start orbits are independent time-marching runs: all at once, on the workers
-        started = self._map(start, list(zip(jobs, periods, strict=True)))
+        # The start orbits are independent time-marching runs: all at once, on the workers. The
+        # starts of the segments (rest at the low end and at each inner bound) go first, each
+        # continued to the next bound in the same task, so that the segments begin as soon as
+        # their starts are found; the other starts follow (_segments uses these curves only
+        # where they are the ones it would continue: every inner start found, of the first's
+        # period).
+        first = [0, *range(len(jobs) - inner, len(jobs))] if inner else []
+
+        def task(job: tuple[str, int]) -> tuple[tuple[Any, list[str]], cont.Branch | None]:
+            kind, i = job
+            begun = start((jobs[i], periods[i]))
+            if kind == "start" or begun[0] is None:
+                return begun, None
+            q = first.index(i)
+            x, own = begun[0]
+            return begun, _continued(own, x, bounds[q], bounds[q + 1], s)
+
+        order = [("segment", i) for i in first] + [("start", i) for i in range(len(jobs)) if i not in first]
+        done = dict(zip(order, self._map(task, order), strict=True))
+        started = [done[("segment", i)][0] if i in first else done[("start", i)][0] for i in range(len(jobs))]
         given: list[tuple[str, cont.Branch]] | None = None
         if inner and started[0][0] is not None:
             # the inner starts that found an orbit of the first's period cut the interval
@@ -265,7 +283,8 @@ class ContinuationMethod:
                 if orbit is not None and orbit[1].multiple == first_problem.multiple
             ]  # fmt: skip
             if len(found) > 1:
-                given = self._segments(found, high, s, starts[0][0])
+                ahead = [done[("segment", i)][1] for i in first] if len(found) == inner + 1 else None
+                given = self._segments(found, high, s, starts[0][0], ahead)
 
         def add(label: str, curve: cont.Branch) -> None:
             for event in curve.events_of("failure"):
@@ -311,7 +330,7 @@ class ContinuationMethod:
 
     def _segments(
         self, found: list[tuple[float, tuple[np.ndarray, ShootingProblem]]], high: float,
-        s: cont.ContinuationSettings, name: str,
+        s: cont.ContinuationSettings, name: str, parts: Sequence[cont.Branch | None] | None = None,
     ) -> list[tuple[str, cont.Branch]]:  # fmt: skip
         """The curves of the orbits from rest at the segments' lower bounds (``found``: bound and
         orbit, ascending from the interval's low end), each continued up to the next bound (the
@@ -320,26 +339,24 @@ class ContinuationMethod:
         arrives on that bound's orbit. Where it arrives on another orbit, it goes on from there
         within the whole interval (the curve it would have been continued across it alone), and
         the segments above are dropped (their starts are no end's starts); where it does not
-        arrive (a failure, or a turn back after a fold), they are dropped too."""
+        arrive (a failure, or a turn back after a fold), they are dropped too. ``parts``: those
+        curves, continued already (by :meth:`branches`, with its starts)."""
         low = found[0][0]
-
-        def go(job: tuple[ShootingProblem, np.ndarray, float, float], within: bool = False) -> cont.Branch:
-            problem, x, begin, end = job
-            curve = cont.continue_branch(problem, x, begin, end, s, (low, high) if within else None)
-            curve.period_multiple = problem.multiple
-            return curve
-
         tops = [bound for bound, _ in found[1:]] + [high]
-        parts = self._map(go, [(own, x, bound, top) for (bound, (x, own)), top in zip(found, tops, strict=True)])
+        if parts is None:
+            jobs = [(own, x, bound, top) for (bound, (x, own)), top in zip(found, tops, strict=True)]
+            parts = self._map(lambda job: _continued(job[0], job[1], job[2], job[3], s), jobs)
         label = f"{name} at {low:g}"
         own_low = found[0][1][1]
         curve = parts[0]
+        assert curve is not None
         for (bound, _), part in zip(found[1:], parts[1:], strict=True):
+            assert part is not None
             if not (curve.points and curve.points[-1].parameter == bound):
                 return [(label, curve)]
             begun = bool(part.points) and part.points[0].parameter == bound
             if not (begun and float(np.max(np.abs(curve.points[-1].x - part.points[0].x))) <= _same_orbit(s)):
-                onwards = go((own_low, curve.points[-1].x, bound, high), within=True)
+                onwards = _continued(own_low, curve.points[-1].x, bound, high, s, (low, high))
                 return [(label, cont.concatenate(curve, onwards))]
             curve = cont.concatenate(curve, part)
         return [(label, curve)]
@@ -496,6 +513,17 @@ class ContinuationMethod:
     def with_workers(self, workers: int) -> ContinuationMethod:
         """The method with ``workers`` threads (the sweep's scheduler sets it)."""
         return replace(self, workers=max(1, int(workers)))
+
+
+def _continued(
+    problem: ShootingProblem, x: np.ndarray, begin: float, end: float, s: cont.ContinuationSettings,
+    interval: tuple[float, float] | None = None,
+) -> cont.Branch:  # fmt: skip
+    """The curve continued from the orbit x at ``begin`` towards ``end`` (within ``interval``,
+    if given: beyond ``end`` then), carrying its problem's period multiple."""
+    curve = cont.continue_branch(problem, x, begin, end, s, interval)
+    curve.period_multiple = problem.multiple
+    return curve
 
 
 def _same_orbit(s: cont.ContinuationSettings) -> float:

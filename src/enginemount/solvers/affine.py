@@ -8,7 +8,8 @@ the forcing's coefficients B_k, w = 2 pi / T,
 
     (i k w I - A) Y_k = B_k,
 
-harmonic balance that is exact for such a system, since A mixes no harmonics. Its Floquet
+harmonic balance that is exact for such a system, since A mixes no harmonics (only the harmonics
+the forcing has are solved for: :data:`NEGLIGIBLE_HARMONIC`). Its Floquet
 multipliers are mu_i = exp(lambda_i T), so the orbit is stable iff every Re lambda_i < 0,
 whatever T; along a sweep in the forcing frequency or amplitude none crosses the unit circle,
 so there are no folds, period doublings or Neimark-Sacker points, and every start converges
@@ -41,6 +42,10 @@ from enginemount.solvers.periodic import PeriodicResponse
 #: Relative agreement (to the largest entry) that counts as equal in the affinity checks: a few
 #: hundred round-offs of the matrices' products.
 AFFINE_TOLERANCE = 1e-10
+#: A harmonic of the sampled forcing below this fraction of the largest is the transform's
+#: round-off (a sine road has the mean and the first harmonic only): its response is not solved
+#: for and is left zero, a change at round-off (128 solves a point become 2 or 3).
+NEGLIGIBLE_HARMONIC = 1e-13
 
 
 def state_matrix(
@@ -130,12 +135,15 @@ def periodic_orbit(
         return None
     omega = 2.0 * np.pi / period
     wavenumbers = np.fft.fftfreq(samples, d=1.0 / samples)
-    # (i k w I - A) Y_k = B_k for every harmonic at once (one batched LAPACK call)
-    matrices = np.empty((samples, n, n), dtype=complex)
+    # (i k w I - A) Y_k = B_k for every harmonic the forcing has, at once (one batched LAPACK
+    # call); the others, at the transform's round-off, answer with Y_k at round-off, left zero
+    forced = np.flatnonzero(magnitude > NEGLIGIBLE_HARMONIC * max(float(np.max(magnitude)), 1e-300))
+    matrices = np.empty((forced.size, n, n), dtype=complex)
     matrices[:] = -a
     diagonal = np.arange(n)
-    matrices[:, diagonal, diagonal] += (1j * omega * wavenumbers)[:, None]
-    y_k = np.linalg.solve(matrices, coefficients[:, :, None])[:, :, 0]
+    matrices[:, diagonal, diagonal] += (1j * omega * wavenumbers[forced])[:, None]
+    y_k = np.zeros((samples, n), dtype=complex)
+    y_k[forced] = np.linalg.solve(matrices, coefficients[forced, :, None])[:, :, 0]
     states = np.ascontiguousarray(np.real(np.fft.ifft(y_k * samples, axis=0)))
     outputs = _outputs(output, p, times, states, n_outputs)
     response = PeriodicResponse(
