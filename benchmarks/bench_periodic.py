@@ -1,6 +1,6 @@
 """Benchmark: the continuation route against time marching (run by hand, not in the tests).
 
-    python benchmarks/bench_periodic.py [--quick] [--points 200] [--workers 2] [--json FILE]
+    python benchmarks/bench_periodic.py [--quick] [--points 200] [--workers 2] [--repeat 3] [--json FILE]
 
 On the default vehicle (``paper``), a road sweep (5 mm, in phase) 0.5-30 Hz with 200 points
 and both mount types, timed side by side in one run with a warm compile cache:
@@ -14,6 +14,11 @@ continuation spent per mount type, and the largest relative difference of the fi
 amplitudes (per output, relative to that output's largest amplitude over the sweep) between
 the two, over the points both solved. ``--quick`` runs 8 points over 5-15 Hz; its last line,
 like the full run's, is ``speedup: <ratio> max_diff: <relative difference>``.
+
+The shared 2-core machine's speed swings from run to run (the same time-marching sweep took
+29.6 to 37.7 s on one day), so each route runs ``--repeat`` times, alternately (time,
+continuation, time, ...), and the speedup is the ratio of the median times; each pair's ratio
+is printed too (``--quick``: once).
 """
 
 from __future__ import annotations
@@ -43,6 +48,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="8 points over 5-15 Hz")
     parser.add_argument("--points", type=int, default=200)
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--repeat", type=int, default=None, help="runs of each route, alternately (3; --quick: 1)")
     parser.add_argument("--json", type=Path, default=None)
     args = parser.parse_args()
     frequencies = np.linspace(5.0, 15.0, 8) if args.quick else np.linspace(0.5, 30.0, args.points)
@@ -50,8 +56,15 @@ def main() -> None:
     # warm the compile cache of both routes (a few points each)
     _run("time", frequencies[:2], types, args.workers)
     _run("continuation", frequencies[:2], types, args.workers)
-    t_time, by_time = _run("time", frequencies, types, args.workers)
-    t_cont, by_cont = _run("continuation", frequencies, types, args.workers)
+    times: list[float] = []
+    conts: list[float] = []
+    repeat = args.repeat if args.repeat is not None else (1 if args.quick else 3)
+    for _ in range(max(1, repeat)):
+        seconds, by_time = _run("time", frequencies, types, args.workers)
+        times.append(seconds)
+        seconds, by_cont = _run("continuation", frequencies, types, args.workers)
+        conts.append(seconds)
+    t_time, t_cont = float(np.median(times)), float(np.median(conts))
     worst = 0.0
     for name in ("engine_z", "engine_rx", "engine_ry", "body_z", "transmitted_force_z"):
         a = by_time[name].sel(harmonic=1.0).values  # type: ignore[index]
@@ -63,12 +76,16 @@ def main() -> None:
     failed_cont = int(by_cont.attrs["n_failures"])  # type: ignore[attr-defined]
     branches = by_cont["orbit_branch"].size if "orbit_branch" in by_cont.dims else 0  # type: ignore[attr-defined]
     print(f"points: {frequencies.size} x {len(types)} mount types, {frequencies[0]:g}-{frequencies[-1]:g} Hz")
-    print(f"time marching: {t_time:.2f} s ({failed_time} failed points)")
-    print(f"continuation:  {t_cont:.2f} s ({failed_cont} failed points, {branches} branches)")
+    pairs = [a / b for a, b in zip(times, conts, strict=True)]
+    print(f"time marching: {t_time:.2f} s median of {', '.join(f'{t:.2f}' for t in times)} "
+          f"({failed_time} failed points)")  # fmt: skip
+    print(f"continuation:  {t_cont:.2f} s median of {', '.join(f'{t:.2f}' for t in conts)} "
+          f"({failed_cont} failed points, {branches} branches)")  # fmt: skip
+    print(f"pairs: {', '.join(f'{r:.2f}x' for r in pairs)}")
     record = {
         "points": int(frequencies.size), "workers": args.workers, "time_s": t_time, "continuation_s": t_cont,
         "speedup": t_time / t_cont, "max_diff": worst, "failed_time": failed_time, "failed_continuation": failed_cont,
-        "branches": int(branches),
+        "branches": int(branches), "time_runs_s": times, "continuation_runs_s": conts, "pair_speedups": pairs,
     }  # fmt: skip
     if args.json is not None:
         args.json.write_text(json.dumps(record, indent=2) + "\n")
