@@ -156,3 +156,15 @@ def test_solving_only_the_forced_harmonics_changes_the_vehicle_orbit_at_round_of
     assert np.max(np.abs(forced - every) / largest) <= 1e-12
     dynamic = every - every.mean(axis=0)
     assert np.max(np.abs(orbit(1.0) - orbit(1.0).mean(axis=0))) < 1e-3 * np.max(np.abs(dynamic))
+
+
+def test_a_forcing_of_any_size_keeps_its_harmonic() -> None:
+    """The negligible harmonics are judged against the largest, not in absolute terms: the
+    linear oscillator forced with 1e-15 (far below any absolute round-off) has the closed-form
+    orbit, scaled, to the same 1e-13 of its amplitude."""
+    tiny = 1e-15
+    orbit = _orbit(rs.duffing_oscillator(ZETA, W0, 0.0, tiny), 1.9)
+    assert orbit is not None
+    x = tiny / (W0**2 - 1.9**2 + 2j * ZETA * W0 * 1.9)
+    exact_x = np.real(x * np.exp(1j * 1.9 * orbit.response.time))
+    np.testing.assert_allclose(orbit.response.outputs[:, 0], exact_x, rtol=0, atol=1e-13 * abs(x))
