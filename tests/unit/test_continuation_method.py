@@ -234,18 +234,34 @@ def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> N
     assert default.start_periods(light, 1.0) == 40  # the default's most
 
 
-def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Above the folds (w 1.9-2.4) the Duffing oscillator has one orbit: the four segments'
-    curves, each from rest at its lower bound, meet at each bound and are one branch across
-    the interval, its parameters rising from 1.9 to 2.4 through each bound, with the orbits of
-    one continuation (to the Newton tolerance, 1e-9, on the scaled state)."""
-    source = Hardening()
-    points = [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)]
+def _above_the_folds() -> tuple[Hardening, list[Key], ContinuationSweepSettings]:
+    """The Duffing oscillator above its folds (w 1.9-2.4, one orbit), in four segments."""
     settings = ContinuationSweepSettings(
         shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
         continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
         start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4,
     )  # fmt: skip
+    return Hardening(), [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)], settings
+
+
+def _assert_one_continuation(
+    branch: ct.Branch, source: Hardening, points: list[Key], settings: ContinuationSweepSettings
+) -> None:
+    """The branch has the orbits of one continuation across the interval (no segments) at 2.0,
+    2.2 and 2.4, to the Newton tolerance (1e-9 on the scaled state)."""
+    whole, _, _ = ContinuationMethod(settings=replace(settings, split_points=10**6)).branches(source, points)
+    for value in (2.0, 2.2, 2.4):
+        a = ct.resample(branch, [value], replace(settings.continuation, stability=False))
+        b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
+        np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
+
+
+def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above the folds (w 1.9-2.4) the Duffing oscillator has one orbit: the four segments'
+    curves, each from rest at its lower bound, meet at each bound and are one branch across
+    the interval, its parameters rising from 1.9 to 2.4 through each bound, with the orbits of
+    one continuation (to the Newton tolerance, 1e-9, on the scaled state)."""
+    source, points, settings = _above_the_folds()
     calls: list[tuple[float, float, object]] = []
     continue_branch = ct.continue_branch
 
@@ -276,11 +292,7 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
     assert lam[0] == 1.9 and lam[-1] == 2.4 and np.all(np.diff(lam) > 0)
     for bound in (2.025, 2.15, 2.275):
         assert np.count_nonzero(np.isclose(lam, bound, rtol=0, atol=1e-12)) == 1  # joined there, once
-    whole, _, _ = ContinuationMethod(settings=replace(settings, split_points=10**6)).branches(source, points)
-    for value in (2.0, 2.2, 2.4):
-        a = ct.resample(pieces[0].branch, [value], replace(settings.continuation, stability=False))
-        b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
-        np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
+    _assert_one_continuation(pieces[0].branch, source, points, settings)
 
 
 def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -290,13 +302,7 @@ def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: py
     again from the starts that were found, the one below the failed bound up to the next found
     bound (2.025 to 2.275), and the sweep is the one curve of a continuation across it (to
     the Newton tolerance, 1e-9, on the scaled state)."""
-    source = Hardening()
-    points = [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)]
-    settings = ContinuationSweepSettings(
-        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
-        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
-        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4,
-    )  # fmt: skip
+    source, points, settings = _above_the_folds()
     calls: list[tuple[float, float]] = []
     continue_branch = ct.continue_branch
 
@@ -321,11 +327,7 @@ def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: py
     lam = pieces[0].branch.parameters
     assert lam[0] == 1.9 and lam[-1] == 2.4 and np.all(np.diff(lam) > 0)
     assert not np.any(np.isclose(lam, 2.15, rtol=0, atol=1e-12))  # no bound there
-    whole, _, _ = ContinuationMethod(settings=replace(settings, split_points=10**6)).branches(source, points)
-    for value in (2.0, 2.2, 2.4):
-        a = ct.resample(pieces[0].branch, [value], replace(settings.continuation, stability=False))
-        b = ct.resample(whole[0].branch, [value], replace(settings.continuation, stability=False))
-        np.testing.assert_allclose(a[0].x, b[0].x, atol=1e-8)
+    _assert_one_continuation(pieces[0].branch, source, points, settings)
 
 
 def test_a_row_starts_from_the_hermite_orbit_and_the_interpolated_jacobian() -> None:
