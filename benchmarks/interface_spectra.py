@@ -47,7 +47,7 @@ def main() -> None:
     branch = pieces[0].branch
     system = shooting.system
     n = shooting.dimension
-    n_vehicle = 2 * 13  # the 13 degrees of freedom's displacements and velocities lead the states
+    n_vehicle = 2 * system.n_kinematic  # the vehicle's displacements and velocities lead the states
     jacobian = np.zeros((n, n))
     system.jac(0.0, np.zeros(n), np.ascontiguousarray(system.pack(10.0)), jacobian)
     coupling = jacobian[n_vehicle:, :n_vehicle]
