@@ -393,3 +393,14 @@ def test_the_predictor_follows_the_curvature_of_the_branch() -> None:
     off = lambda u: abs(float(np.hypot(u[0], u[1])) - 1.0)  # noqa: E731
     assert off(straight) == pytest.approx(h * h / 2, rel=0.05)
     assert off(curved) < 0.1 * off(straight)
+
+
+def test_crossings_name_each_way_a_multiplier_leaves_the_unit_circle() -> None:
+    """A real multiplier through -1 is a period doubling, a complex pair through the circle a
+    Neimark-Sacker point, a real one through +1 a fold or branch point; moving inside, none."""
+    inside = np.array([0.5, -0.3, 0.2 + 0.4j, 0.2 - 0.4j])
+    assert ct.crossings(inside, inside * 0.9) == []
+    assert ct.crossings(inside, np.array([0.5, -1.2, 0.2 + 0.4j, 0.2 - 0.4j])) == ["period-doubling"]
+    assert ct.crossings(inside, np.array([0.5, -0.3, 0.8 + 0.7j, 0.8 - 0.7j])) == ["neimark-sacker"]
+    assert ct.crossings(inside, np.array([1.1, -0.3, 0.2 + 0.4j, 0.2 - 0.4j])) == ["branch-point"]
+    assert ct.crossings(np.array([1.1, -1.2]), np.array([0.9, -0.9])) == ["period-doubling", "branch-point"]

@@ -20,7 +20,7 @@ from enginemount.analyses.points import Key, PointRecord
 from enginemount.solvers import continuation as ct
 from enginemount.solvers import reference_systems as rs
 from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings
-from enginemount.solvers.shooting import ShootingSettings
+from enginemount.solvers.shooting import ShootingProblem, ShootingSettings
 
 DELTA, W = 0.3, 1.2
 
@@ -234,12 +234,14 @@ def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> N
     assert default.start_periods(light, 1.0) == 40  # the default's most
 
 
-def _above_the_folds() -> tuple[Hardening, list[Key], ContinuationSweepSettings]:
-    """The Duffing oscillator above its folds (w 1.9-2.4, one orbit), in four segments."""
+def _above_the_folds(march: bool = False) -> tuple[Hardening, list[Key], ContinuationSweepSettings]:
+    """The Duffing oscillator above its folds (w 1.9-2.4, one orbit), in four segments (by
+    pseudo-arclength continuation unless ``march``)."""
     settings = ContinuationSweepSettings(
         shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
         continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
-        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4,
+        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=2, segments=4, march=march,
+        march_points=2,
     )  # fmt: skip
     return Hardening(), [("duffing", float(w)) for w in np.linspace(1.9, 2.4, 6)], settings
 
@@ -258,7 +260,7 @@ def _assert_one_continuation(
 
 def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: pytest.MonkeyPatch) -> None:
     """Above the folds (w 1.9-2.4) the Duffing oscillator has one orbit: the four segments'
-    curves, each from rest at its lower bound, meet at each bound and are one branch across
+    curves (by arclength continuation), each from rest at its lower bound, meet at each bound and are one branch across
     the interval, its parameters rising from 1.9 to 2.4 through each bound, with the orbits of
     one continuation (to the Newton tolerance, 1e-9, on the scaled state)."""
     source, points, settings = _above_the_folds()
@@ -296,8 +298,8 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
 
 
 def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Each segment's start is continued to the next bound in its own task, ahead of the other
-    starts; where an inner start finds no orbit (here the one at 2.15 of 1.9-2.4, its time
+    """Each segment's start is continued (by arclength) to the next bound in its own task, ahead
+    of the other starts; where an inner start finds no orbit (here the one at 2.15 of 1.9-2.4, its time
     marching made to fail), those curves are not the ones to join: the segments are continued
     again from the starts that were found, the one below the failed bound up to the next found
     bound (2.025 to 2.275), and the sweep is the one curve of a continuation across it (to
@@ -328,6 +330,117 @@ def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: py
     assert lam[0] == 1.9 and lam[-1] == 2.4 and np.all(np.diff(lam) > 0)
     assert not np.any(np.isclose(lam, 2.15, rtol=0, atol=1e-12))  # no bound there
     _assert_one_continuation(pieces[0].branch, source, points, settings)
+
+
+def _counting(monkeypatch: pytest.MonkeyPatch) -> list[tuple[float, float]]:
+    """The (start, stop) of every pseudo-arclength continuation from now on."""
+    calls: list[tuple[float, float]] = []
+    continue_branch = ct.continue_branch
+
+    def counted(problem, x0, start, stop, settings=None, interval=None):  # type: ignore[no-untyped-def]
+        calls.append((start, stop))
+        return continue_branch(problem, x0, start, stop, settings, interval)
+
+    monkeypatch.setattr(ct, "continue_branch", counted)
+    return calls
+
+
+def test_a_march_lands_on_the_requested_values_and_its_rows_are_its_orbits(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above the folds the curve is a graph over w: the march from rest at 1.9 lands on each
+    requested value (no arclength continuation), its sampled orbits are the rows there (no
+    sampling after it), and those rows are the rows of arclength continuation and corrected rows
+    (|harmonic| to 1e-7 relative: both to the Newton tolerance 1e-9 on the scaled state), with
+    the multipliers and stability of a monodromy at the end."""
+    source, points, settings = _above_the_folds(march=True)
+    settings = replace(settings, split_points=10**6)
+    calls = _counting(monkeypatch)
+    method = ContinuationMethod(settings=settings)
+    pieces, shooting, notes = method.branches(source, points)
+    assert calls == [] and not notes and len(pieces) == 1
+    piece = pieces[0]
+    values = [float(v) for v in np.linspace(1.9, 2.4, 6)]
+    assert list(piece.branch.parameters) == values
+    assert sorted(piece.orbits) == values[1:]  # the start at 1.9 is no sampled orbit
+    end = piece.branch.points[-1]
+    assert end.multipliers is not None and end.stable and piece.stable
+    sampled: list[float] = []
+    orbit = ShootingProblem.orbit
+
+    def counted(self: ShootingProblem, x: np.ndarray, parameter: float) -> PeriodicResponse:
+        sampled.append(parameter)
+        return orbit(self, x, parameter)
+
+    monkeypatch.setattr(ShootingProblem, "orbit", counted)
+    rows = method.rows(source, shooting, pieces, points)
+    assert set(sampled) == {1.9}  # only the start's row is corrected and sampled
+    monkeypatch.undo()
+    arclength = ContinuationMethod(settings=replace(settings, march=False))
+    others, own, _ = arclength.branches(source, points)
+    reference = arclength.rows(source, own, others, points)
+    for value in values:
+        a, b = rows[value][0].record.harmonics, reference[value][0].record.harmonics
+        np.testing.assert_allclose(np.abs(a), np.abs(b), rtol=1e-7, atol=1e-12)
+
+
+def test_a_march_hands_over_to_arclength_before_a_fold(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Marching up the hardening Duffing oscillator's resonant branch (0.8-2.4, 12 values), the
+    corrector fails past the fold at 1.78 (the orbit there is gone), so pseudo-arclength
+    continuation takes over from the last marched value, within the whole interval: it turns
+    at both folds, and the fold region has the three orbits, stable, unstable and stable."""
+    source = Hardening()
+    points = [("duffing", float(w)) for w in np.linspace(0.8, 2.4, 12)]
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
+        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=10**6, march_points=2,
+    )  # fmt: skip
+    calls = _counting(monkeypatch)
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
+    assert len(calls) == 1 and 1.7 < calls[0][0] < 1.78 and calls[0][1] == 2.4
+    assert [p.stable for p in pieces] == [True, False, True]
+    assert pieces[0].orbits and min(pieces[0].orbits) > 0.8 and max(pieces[0].orbits) < 1.78
+    assert pieces[1].branch.parameters.min() < 1.33  # past the lower fold: the whole interval
+    assert pieces[2].branch.parameters[-1] == 2.4
+
+
+def test_a_coarse_grid_is_not_marched(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Below ``march_points`` requested values the curve is continued by arclength alone."""
+    source, points, settings = _above_the_folds(march=True)
+    calls = _counting(monkeypatch)
+    settings = replace(settings, split_points=10**6, march_points=len(points) + 1)
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
+    assert calls == [(1.9, 2.4)] and len(pieces) == 1 and not pieces[0].orbits
+
+
+def test_a_march_refuses_an_orbit_far_from_its_predictor(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With no reach (``march_reach`` 0) every marched orbit is refused, after the halvings,
+    and arclength continuation covers the interval from the start."""
+    source, points, settings = _above_the_folds(march=True)
+    calls = _counting(monkeypatch)
+    settings = replace(settings, split_points=10**6, march_reach=0.0)
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
+    assert calls == [(1.9, 2.4)] and len(pieces) == 1 and not pieces[0].orbits
+
+
+def test_a_march_is_cut_back_where_the_multipliers_cross(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where two successive monodromies' multipliers differ by a crossing of the unit circle
+    (here made to: every comparison after the first three reports one), the march is cut back
+    to the first of the two, its later orbits dropped, and arclength continuation goes on from
+    there (where it would locate the event)."""
+    source, points, settings = _above_the_folds(march=True)
+    settings = replace(settings, split_points=10**6, march_spacing=1)
+    seen: list[int] = []
+
+    def crossing(before: np.ndarray, after: np.ndarray) -> list[str]:
+        seen.append(1)
+        return ["period-doubling"] if len(seen) > 3 else []
+
+    monkeypatch.setattr(ct, "crossings", crossing)
+    calls = _counting(monkeypatch)
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
+    assert calls == [(2.2, 2.4)]  # marched 1.9, 2.0, 2.1, 2.2; cut back from 2.3 to 2.2
+    assert sorted(pieces[0].orbits) == pytest.approx([2.0, 2.1, 2.2])
+    assert pieces[0].branch.parameters[-1] == 2.4
 
 
 def test_a_row_starts_from_the_hermite_orbit_and_the_interpolated_jacobian() -> None:

@@ -136,6 +136,23 @@ class ContinuationSweepSettings:
     #: workers, in order: one that is done takes the next).
     split_points: int = 32
     segments: int = 4
+    #: Continue each curve first by marching over the requested values at fixed parameter
+    #: (:func:`_marched`): a chord Newton at each value from the orbits before it, whose sampled
+    #: orbit is the row there; pseudo-arclength continuation takes over where it fails (a fold, a
+    #: sharp turn) or the multipliers cross the unit circle (docs/periodic-orbits.md, "Marching").
+    march: bool = True
+    #: The fewest requested values for a march: on a coarse grid a predictor step can stride over
+    #: a fold onto another branch within the reach (the rig's amplitude continuation over 2e-5,
+    #: 1e-4 and 1e-3 m did), and arclength continuation and rows cost little there anyway.
+    march_points: int = 32
+    #: The most values a march passes without a monodromy at one of them (for the multipliers,
+    #: the stability, and a fresh chord Jacobian).
+    march_spacing: int = 8
+    #: Halvings of a march's step (values between the requested ones) before arclength takes over.
+    march_halvings: int = 2
+    #: A marched orbit farther than this many predictor steps from its predictor is refused (it may
+    #: lie on another branch, past a fold).
+    march_reach: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -147,6 +164,8 @@ class Piece:
     stable: bool | None
     start: str
     ends: tuple[str, str]
+    #: The sampled orbits of its marched points at requested values, by value: its rows there.
+    orbits: dict[float, PeriodicResponse] = field(default_factory=dict, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -238,6 +257,8 @@ class ContinuationMethod:
             starts = starts[:1]
         curves: list[tuple[str, cont.Branch]] = []
         notes: list[str] = []
+        marching = self.settings.march and len(points) >= self.settings.march_points
+        landing = _Landing(tuple(values), {}, self.settings) if marching else None
         jobs = [(point, begin, end, name, state) for point, begin, end in ends for name, state in starts]
         parts = self.settings.segments if low != high and len(points) >= self.settings.split_points else 1
         bounds = [low + (high - low) * k / parts for k in range(parts)] + [high]
@@ -269,7 +290,7 @@ class ContinuationMethod:
                 return begun, None
             q = first.index(i)
             x, own = begun[0]
-            return begun, _continued(own, x, bounds[q], bounds[q + 1], s)
+            return begun, _continued(own, x, bounds[q], bounds[q + 1], s, landing=landing)
 
         order = [("segment", i) for i in first] + [("start", i) for i in range(len(jobs)) if i not in first]
         done = dict(zip(order, self._map(task, order), strict=True))
@@ -284,7 +305,7 @@ class ContinuationMethod:
             ]  # fmt: skip
             if len(found) > 1:
                 ahead = [done[("segment", i)][1] for i in first] if len(found) == inner + 1 else None
-                given = self._segments(found, high, s, starts[0][0], ahead)
+                given = self._segments(found, high, s, starts[0][0], ahead, landing)
 
         def add(label: str, curve: cont.Branch) -> None:
             for event in curve.events_of("failure"):
@@ -313,12 +334,11 @@ class ContinuationMethod:
                     x0, begin, True, cont.is_stable(lin.multipliers, s.stability_margin), lin.multipliers,
                     0.0, 0, 1))  # fmt: skip
             else:
-                curve = cont.continue_branch(own, x0, begin, end, s)
-                curve.period_multiple = own.multiple
+                curve = _continued(own, x0, begin, end, s, landing=landing)
             add(label, curve)
         pieces: list[Piece] = []
         for label, curve in curves:
-            pieces.extend(_cut(curve, label, len(pieces)))
+            pieces.extend(_cut(curve, label, len(pieces), landing.responses if landing is not None else {}))
         return pieces, shooting, notes
 
     def _map(self, function: Callable[[Any], Any], jobs: Sequence[Any]) -> list[Any]:
@@ -331,6 +351,7 @@ class ContinuationMethod:
     def _segments(
         self, found: list[tuple[float, tuple[np.ndarray, ShootingProblem]]], high: float,
         s: cont.ContinuationSettings, name: str, parts: Sequence[cont.Branch | None] | None = None,
+        landing: _Landing | None = None,
     ) -> list[tuple[str, cont.Branch]]:  # fmt: skip
         """The curves of the orbits from rest at the segments' lower bounds (``found``: bound and
         orbit, ascending from the interval's low end), each continued up to the next bound (the
@@ -340,12 +361,13 @@ class ContinuationMethod:
         within the whole interval (the curve it would have been continued across it alone), and
         the segments above are dropped (their starts are no end's starts); where it does not
         arrive (a failure, or a turn back after a fold), they are dropped too. ``parts``: those
-        curves, continued already (by :meth:`branches`, with its starts)."""
+        curves, continued already (by :meth:`branches`, with its starts); ``landing``: the values
+        to march over (:func:`_continued`)."""
         low = found[0][0]
         tops = [bound for bound, _ in found[1:]] + [high]
         if parts is None:
             jobs = [(own, x, bound, top) for (bound, (x, own)), top in zip(found, tops, strict=True)]
-            parts = self._map(lambda job: _continued(job[0], job[1], job[2], job[3], s), jobs)
+            parts = self._map(lambda job: _continued(job[0], job[1], job[2], job[3], s, landing=landing), jobs)
         label = f"{name} at {low:g}"
         own_low = found[0][1][1]
         curve = parts[0]
@@ -356,7 +378,7 @@ class ContinuationMethod:
                 return [(label, curve)]
             begun = bool(part.points) and part.points[0].parameter == bound
             if not (begun and float(np.max(np.abs(curve.points[-1].x - part.points[0].x))) <= _same_orbit(s)):
-                onwards = _continued(own_low, curve.points[-1].x, bound, high, s, (low, high))
+                onwards = _continued(own_low, curve.points[-1].x, bound, high, s, (low, high), landing)
                 return [(label, cont.concatenate(curve, onwards))]
             curve = cont.concatenate(curve, part)
         return [(label, curve)]
@@ -452,7 +474,8 @@ class ContinuationMethod:
         at the value on those two points' Jacobians interpolated linearly (the nearer's where
         one is missing), each iterate sampled:
         the first sampled orbit whose Newton step (the estimate of its distance from the orbit)
-        is within ``row_tolerance`` is the row. Rows are independent of each
+        is within ``row_tolerance`` is the row. A marched point at the value (:func:`_marched`)
+        is the row already: its sampled orbit is taken as it is. Rows are independent of each
         other and run on ``workers`` threads (the integrations release the GIL).
         """
         by_value = {problem.sweep_value(p): p for p in points}
@@ -483,6 +506,10 @@ class ContinuationMethod:
     ) -> _Row | None:  # fmt: skip
         """The row of one piece at one value (:meth:`rows`), or None if no orbit was found."""
         own = piece.branch.problem if isinstance(piece.branch.problem, ShootingProblem) else shooting
+        marched = piece.orbits.get(value)
+        if marched is not None:
+            return self._record_row(problem, shooting, piece, value, point, marched.states[0] / shooting.system.scale,
+                                    marched)  # fmt: skip
         x, lin = _start_of_row(piece.branch, value)
         last: list[PeriodicResponse] = []
 
@@ -504,7 +531,15 @@ class ContinuationMethod:
             x = result.x
         except SolverFailure:
             return None
-        record = problem.record(point, last[0])
+        return self._record_row(problem, shooting, piece, value, point, x, last[0])
+
+    @staticmethod
+    def _record_row(
+        problem: ContinuationSource, shooting: ShootingProblem, piece: Piece, value: float, point: Key,
+        x: np.ndarray, response: PeriodicResponse,
+    ) -> _Row | None:  # fmt: skip
+        """The row of the sampled orbit ``response`` through x (scaled) of a piece at a value."""
+        record = problem.record(point, response)
         if not record.ok:
             return None
         orbit = OrbitRow(piece.number, piece.stable, record.harmonics, _multipliers(piece, value), record.spectrum)
@@ -517,13 +552,178 @@ class ContinuationMethod:
 
 def _continued(
     problem: ShootingProblem, x: np.ndarray, begin: float, end: float, s: cont.ContinuationSettings,
-    interval: tuple[float, float] | None = None,
+    interval: tuple[float, float] | None = None, landing: _Landing | None = None,
 ) -> cont.Branch:  # fmt: skip
     """The curve continued from the orbit x at ``begin`` towards ``end`` (within ``interval``,
-    if given: beyond ``end`` then), carrying its problem's period multiple."""
+    if given: beyond ``end`` then), carrying its problem's period multiple.
+
+    With ``landing``, the curve is marched over its values first (:func:`_marched`), and
+    pseudo-arclength continuation goes on from the last marched point where the march stops."""
+    if landing is not None:
+        marched, done = _marched(problem, x, begin, end, s, landing)
+        if done or (len(marched.points) >= 2 and marched.points[-1].parameter == end):
+            return marched
+        if len(marched.points) >= 2:
+            last = marched.points[-1]
+            # within the whole interval from ``begin``: past a fold the curve may turn back below ``last``
+            whole = interval if interval is not None else (min(begin, end), max(begin, end))
+            onwards = cont.continue_branch(problem, last.x, last.parameter, end, s, whole)
+            if onwards.points:
+                return cont.concatenate(marched, onwards)
+            marched.events.extend(replace(e, index=len(marched.points) - 1) for e in onwards.events)
+            return marched
     curve = cont.continue_branch(problem, x, begin, end, s, interval)
     curve.period_multiple = problem.multiple
     return curve
+
+
+@dataclass(frozen=True)
+class _Landing:
+    """What a march needs: the requested values (ascending), the sampled orbits it finds at them
+    (by value and state, filled by :func:`_marched`), and the method's settings."""
+
+    values: tuple[float, ...]
+    responses: dict[tuple[float, bytes], PeriodicResponse]
+    settings: ContinuationSweepSettings
+
+
+def _marched(
+    problem: ShootingProblem, x: np.ndarray, begin: float, end: float, s: cont.ContinuationSettings,
+    landing: _Landing,
+) -> tuple[cont.Branch, bool]:  # fmt: skip
+    """The curve from the orbit x at ``begin`` marched over the requested values towards ``end``
+    (and ``end`` itself), and whether it got there.
+
+    At each value, a chord Newton at that fixed value (the continuation's Jacobian kept from
+    the last monodromy, Broyden-updated within the corrector) from the quadratic through the
+    last three points (the first step: along the slope dx/dlambda = -J^-1 dR/dlambda at
+    ``begin``), each iterate sampled: the first whose Newton step is within ``row_tolerance`` is
+    the point, and its sampled orbit the row there (``landing.responses``). A monodromy is taken
+    where the corrector made none for ``march_spacing`` values, and at ``end``; its multipliers
+    give the point's stability. The march stops (False) where:
+
+    - a corrector fails or lands more than ``march_reach`` predictor steps from its predictor
+      (a fold ahead, or another branch), after ``march_halvings`` halvings of the step;
+    - the multipliers of two successive monodromies differ by a crossing of the unit circle
+      (:func:`~enginemount.solvers.continuation.crossings`): the march is cut back to the first
+      of them, so that arclength continuation locates the event from there.
+
+    Where the curve is a graph over the parameter this costs no monodromy at most values: on
+    the default vehicle's 200-point hydraulic sweep 74 monodromies and 704 sampled orbits against
+    164 and 1090 maps and 502 sampled orbits by arclength continuation and rows (docs/
+    periodic-orbits.md, "Marching")."""
+    settings = landing.settings
+    up = end > begin
+    inside = [v for v in landing.values if (begin < v < end if up else end < v < begin)]
+    pending = [*sorted(inside, reverse=not up), float(end)]
+    scale = s.parameter_scale or abs(end - begin) or 1.0
+    curve = cont.Branch(problem=problem, period_multiple=problem.multiple)
+    try:
+        lin = problem.linearise(x, begin)
+    except SolverFailure:
+        return curve, False
+
+    def u(x: np.ndarray, value: float) -> np.ndarray:
+        return np.concatenate([x, [value / scale]])
+
+    def add(x: np.ndarray, value: float, own: cont.Linearisation | None, iterations: int, calls: int) -> None:
+        mu = own.multipliers if own is not None else None
+        before = curve.points[-1] if curve.points else None
+        arclength = 0.0 if before is None else before.arclength + float(
+            np.linalg.norm(u(x, value) - u(before.x, before.parameter)))  # fmt: skip
+        curve.points.append(cont.BranchPoint(
+            x, float(value), True, cont.is_stable(mu, s.stability_margin), mu, arclength, iterations, calls,
+            None, own if own is not None else lin))  # fmt: skip
+
+    add(np.array(x, dtype=float), begin, lin, 0, 1)
+    known = 0  # the last point with multipliers
+    slope = _slope(lin)
+    within = replace(s, tolerance=settings.row_tolerance, stability=False)
+    found: list[tuple[float, bytes]] = []
+    held: list[PeriodicResponse] = []
+    since = halved = 0
+
+    def sampled(x: np.ndarray, value: float) -> np.ndarray:
+        response, residual = problem.sampled(x, value)
+        held[:] = [response]
+        return residual
+
+    def cut_back() -> None:
+        del curve.points[known + 1 :]
+        kept = {p.parameter for p in curve.points}
+        for key in found:
+            if key[0] not in kept:
+                landing.responses.pop(key, None)
+
+    while pending:
+        value = pending[0]
+        last = curve.points[-1]
+        if len(curve.points) >= 3:
+            guess = _extrapolated(curve.points[-3:], value)
+        elif len(curve.points) == 2:
+            guess = _extrapolated(curve.points[-2:], value)
+        else:
+            guess = last.x + (value - last.parameter) * slope if slope is not None else last.x.copy()
+        try:
+            result: cont.CorrectorResult | None = cont.correct(problem, guess, value, within, lin, None, sampled, True)
+        except SolverFailure:
+            result = None
+        accepted = result is not None and result.converged and float(np.linalg.norm(result.x - guess)) <= (
+            settings.march_reach * float(np.linalg.norm(u(guess, value) - u(last.x, last.parameter))))  # fmt: skip
+        if not accepted or result is None:
+            if halved < settings.march_halvings:
+                halved += 1
+                pending.insert(0, 0.5 * (last.parameter + value))
+                continue
+            return curve, False
+        halved = 0
+        pending.pop(0)
+        if result.linearisation is not None:
+            lin = result.linearisation
+        own = lin if result.current and result.linearisations else None
+        calls = result.linearisations
+        since = 0 if own is not None else since + 1
+        if own is None and (since >= settings.march_spacing or not pending):
+            try:
+                own = lin = problem.linearise(result.x, value)
+            except SolverFailure:
+                return curve, False
+            calls += 1
+            since = 0
+        if own is not None:
+            before = curve.points[known].multipliers
+            if before is not None and own.multipliers is not None and cont.crossings(before, own.multipliers):
+                cut_back()
+                return curve, False
+        add(result.x, value, own, result.iterations, calls)
+        if own is not None:
+            known = len(curve.points) - 1
+        if value in landing.values:
+            key = (value, result.x.tobytes())
+            landing.responses[key] = held[0]
+            found.append(key)
+    return curve, True
+
+
+def _slope(lin: cont.Linearisation) -> np.ndarray | None:
+    """dx/dlambda = -J^-1 dR/dlambda of a linearisation (None if J is singular)."""
+    try:
+        slope = -np.linalg.solve(lin.jacobian, lin.parameter_derivative)
+    except np.linalg.LinAlgError:
+        return None
+    return slope if np.all(np.isfinite(slope)) else None
+
+
+def _extrapolated(points: Sequence[cont.BranchPoint], value: float) -> np.ndarray:
+    """The states at ``value`` on the polynomial (Lagrange, in the parameter) through ``points``."""
+    guess = np.zeros_like(points[0].x)
+    for i, a in enumerate(points):
+        weight = 1.0
+        for j, b in enumerate(points):
+            if j != i:
+                weight *= (value - b.parameter) / (a.parameter - b.parameter)
+        guess += weight * a.x
+    return guess
 
 
 def _same_orbit(s: cont.ContinuationSettings) -> float:
@@ -616,9 +816,12 @@ def _at(point: Key, value: float) -> Key:
     return (*point[:-1], float(value))
 
 
-def _cut(curve: cont.Branch, label: str, first: int) -> list[Piece]:
+def _cut(
+    curve: cont.Branch, label: str, first: int, responses: dict[tuple[float, bytes], PeriodicResponse] | None = None
+) -> list[Piece]:
     """The pieces of a curve between its located events (each event's orbit ends one piece
-    and starts the next)."""
+    and starts the next), each with the sampled orbits of its marched points (``responses``,
+    by value and state: :func:`_marched`)."""
     cuts = sorted({e.index for e in curve.events if e.kind != "failure" and 0 < e.index < len(curve.points) - 1})
     kinds = {e.index: e.kind for e in curve.events if e.kind != "failure"}
     bounds = [0, *cuts, len(curve.points) - 1]
@@ -628,11 +831,17 @@ def _cut(curve: cont.Branch, label: str, first: int) -> list[Piece]:
             continue
         points = curve.points[a : b + 1]
         inner = points[1:-1] or points
-        flags = [p.stable for p in inner if p.stable is not None]
+        # a marched piece's inner points may have no multipliers: then its ends' (no crossing between)
+        flags = [p.stable for p in inner if p.stable is not None] or [p.stable for p in points if p.stable is not None]
         stable = None if not flags else bool(sum(flags) * 2 > len(flags))
         piece = cont.Branch(points=list(points), problem=curve.problem, period_multiple=curve.period_multiple)
         ends = (kinds.get(a, "start" if a == 0 else "end"), kinds.get(b, "end"))
-        pieces.append(Piece(first + len(pieces), piece, stable, label, ends))
+        orbits = {}
+        for q in points:
+            response = (responses or {}).get((q.parameter, q.x.tobytes()))
+            if response is not None:
+                orbits[q.parameter] = response
+        pieces.append(Piece(first + len(pieces), piece, stable, label, ends, orbits))
     return pieces
 
 

@@ -467,6 +467,20 @@ def _ns_count(mu: np.ndarray) -> int:
     return int(np.sum(np.abs(_complex(mu)) > 1.0))
 
 
+def crossings(before: np.ndarray, after: np.ndarray) -> list[str]:
+    """The kinds of unit-circle crossings between two orbits' Floquet multipliers: a real one
+    through -1 ("period-doubling"), a complex pair ("neimark-sacker"), a real one through +1
+    ("branch-point": a fold or a branch point); the tests of :meth:`_Continuation.detect`."""
+    found = []
+    if _pd_sign(before) * _pd_sign(after) < 0.0:
+        found.append("period-doubling")
+    if _ns_count(before) != _ns_count(after):
+        found.append("neimark-sacker")
+    if _fold_sign(before) * _fold_sign(after) < 0.0:
+        found.append("branch-point")
+    return found
+
+
 def _pd_value(mu: np.ndarray) -> float:
     real = _real(mu)
     return float(real[np.argmin(np.abs(real + 1.0))] + 1.0) if real.size else math.nan
