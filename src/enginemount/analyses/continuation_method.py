@@ -146,8 +146,9 @@ class ContinuationSweepSettings:
     #: 1e-4 and 1e-3 m did), and arclength continuation and rows cost little there anyway.
     march_points: int = 32
     #: The most values a march passes without a monodromy at one of them (for the multipliers,
-    #: the stability, and a fresh chord Jacobian).
-    march_spacing: int = 8
+    #: the stability, and a fresh chord Jacobian): on the default vehicle's 200-point hydraulic
+    #: sweep 65 monodromies at 16 against 74 at 8, 716 sampled orbits against 704.
+    march_spacing: int = 16
     #: Halvings of a march's step (values between the requested ones) before arclength takes over.
     march_halvings: int = 2
     #: A marched orbit farther than this many predictor steps from its predictor is refused (it may
@@ -609,9 +610,9 @@ def _marched(
       of them, so that arclength continuation locates the event from there.
 
     Where the curve is a graph over the parameter this costs no monodromy at most values: on
-    the default vehicle's 200-point hydraulic sweep 74 monodromies and 704 sampled orbits against
-    164 and 1090 maps and 502 sampled orbits by arclength continuation and rows (docs/
-    periodic-orbits.md, "Marching")."""
+    the default vehicle's 200-point hydraulic sweep 65 monodromies, 48 other period maps and 714
+    sampled orbits, against 164 monodromies, 588 maps and 502 sampled orbits by arclength
+    continuation and corrected rows (docs/periodic-orbits.md, "Marching")."""
     settings = landing.settings
     up = end > begin
     inside = [v for v in landing.values if (begin < v < end if up else end < v < begin)]

@@ -82,6 +82,12 @@ C[5, 3] = 0.1631930543123136e02
 C[5, 4] = -0.6058818238834054e01
 M = np.array([A[4, 0], A[4, 1], A[4, 2], A[4, 3], 1.0, 1.0])
 ORDER = 4.0
+# The continuous extension of order 3 (rodas.f, D21-D35): over a step from y0 to y1 with
+# s = (t - t0) / h, y(s) = (1 - s) y0 + s (y1 + (1 - s) (sum_j D[0, j] k_j + s sum_j D[1, j] k_j)).
+D = np.array([
+    [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662, 0.0],
+    [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872, 0.0],
+])  # fmt: skip
 
 #: Status codes returned by the compiled routines.
 SUCCESS = 0
@@ -254,8 +260,9 @@ def advance(
     """
     none = (np.zeros((0, 0)), np.zeros((6, 0, 0)), np.zeros((0, 0)), np.zeros((2, 0)), np.zeros((0, 0)))
     return advance_variational(
-        rhs, jac, t, z, t_end, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kin, none, p, p, 0.0
-    )
+        rhs, jac, t, z, t_end, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kin, none, p, p, 0.0,
+        np.zeros(0), np.zeros((0, z.shape[0])),
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -434,12 +441,19 @@ def advance_variational(
     p_plus: np.ndarray,
     p_minus: np.ndarray,
     inv_two_delta: float,
+    dense_times: np.ndarray,
+    dense_states: np.ndarray,
 ) -> int:
     """:func:`advance`, carrying the sensitivities of ``var`` (:func:`make_variational`)
     along every accepted step (:func:`_variational_step`); the steps are chosen by the error
     of ``z`` alone, so the state's path is that of :func:`advance`. ``p_plus``/``p_minus``
     are the parameter vectors at lambda +- delta and ``inv_two_delta`` = 1 / (2 delta) for a
     parameter column (0: none).
+
+    ``dense_times`` (ascending) and ``dense_states`` (one row each): the scaled state at each
+    of those times within [t, t_end] from the continuous extension of the step across it
+    (:data:`D`, order 3), without landing on them, so the steps are those of the integration
+    without samples; rows of other times are left as they are.
     """
     n = z.shape[0]
     k, vectors, jy, matrix, ratio, piv = work
@@ -455,6 +469,13 @@ def advance_variational(
     if not h_try > 0.0:
         h_try = min(1e-6, t_end - t)
     steps = 0
+    sample = 0
+    while sample < dense_times.shape[0] and dense_times[sample] < t:
+        sample += 1
+    while sample < dense_times.shape[0] and dense_times[sample] == t:
+        for i in range(n):
+            dense_states[sample, i] = z[i]
+        sample += 1
     while t < t_end:
         if steps >= max_steps:
             stats[STAT_H] = h_try
@@ -539,7 +560,18 @@ def advance_variational(
                         rhs, jac, t, h, z, k, p, scale, ratio, jy, n_kin, matrix, piv, var, p_plus, p_minus,
                         inv_two_delta, ytmp, zs, stats,
                     )  # fmt: skip
-                t = t_end if last else t + h
+                t_new = t_end if last else t + h
+                while sample < dense_times.shape[0] and dense_times[sample] <= t_new:
+                    u = (dense_times[sample] - t) / h
+                    for i in range(n):
+                        c2 = 0.0
+                        c3 = 0.0
+                        for j in range(5):
+                            c2 += D[0, j] * k[j, i]
+                            c3 += D[1, j] * k[j, i]
+                        dense_states[sample, i] = (1.0 - u) * z[i] + u * (znew[i] + (1.0 - u) * (c2 + u * c3))
+                    sample += 1
+                t = t_new
                 for i in range(n):
                     z[i] = znew[i]
                 if rejected:

@@ -79,7 +79,7 @@ def period_map(
         var = rb.make_variational(n, 0)
     status = rb.advance_variational(
         rhs, jac, t0, z, t0 + duration, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kinematic, var,
-        p_plus, p_minus, inv_two_delta,
+        p_plus, p_minus, inv_two_delta, np.zeros(0), np.zeros((0, n)),
     )  # fmt: skip
     for i in range(n):
         y_end[i] = z[i] * scale[i]
@@ -103,6 +103,7 @@ def sample_orbit(
     scale: np.ndarray,
     rtol: float,
     atol: float,
+    h_max: float,
     max_steps: int,
     n_kinematic: int,
     states: np.ndarray,
@@ -111,30 +112,36 @@ def sample_orbit(
     stats: np.ndarray,
 ) -> int:
     """States and outputs at ``states.shape[0]`` equal steps over ``duration`` from ``t0``
-    (the first sample at ``t0``), landing on each; the end state into ``y_end``."""
+    (the first sample at ``t0``), from the integrator's continuous extension: the steps, and
+    so the end state (into ``y_end``), are those of :func:`period_map` with the same
+    ``h_max``."""
     n = y0.shape[0]
     samples = states.shape[0]
     work = rb.make_workspace(scale, n_kinematic)
+    var = rb.make_variational(n, 0)
     z = np.empty(n)
     y = np.empty(n)
     out = np.empty(outputs.shape[1])
     for i in range(n):
         z[i] = y0[i] / scale[i]
     dt = duration / samples
-    for j in range(samples + 1):
-        t = t0 + j * dt
-        if j > 0:
-            status = rb.advance(rhs, jac, t0 + (j - 1) * dt, z, t, p, scale, rtol, atol, dt, max_steps, stats, work,
-                                n_kinematic)  # fmt: skip
-            if status != rb.SUCCESS:
-                return status
-        if j < samples:
-            for i in range(n):
-                y[i] = z[i] * scale[i]
-                states[j, i] = y[i]
-            output(t, y, p, out)
-            for o in range(out.shape[0]):
-                outputs[j, o] = out[o]
+    times = np.empty(samples)
+    for j in range(samples):
+        times[j] = t0 + j * dt
+    dense = np.empty((samples, n))
+    status = rb.advance_variational(
+        rhs, jac, t0, z, t0 + duration, p, scale, rtol, atol, h_max, max_steps, stats, work, n_kinematic, var,
+        p, p, 0.0, times, dense,
+    )  # fmt: skip
+    if status != rb.SUCCESS:
+        return status
+    for j in range(samples):
+        for i in range(n):
+            y[i] = dense[j, i] * scale[i]
+            states[j, i] = y[i]
+        output(times[j], y, p, out)
+        for o in range(out.shape[0]):
+            outputs[j, o] = out[o]
     for i in range(n):
         y_end[i] = z[i] * scale[i]
     return rb.SUCCESS
@@ -394,7 +401,8 @@ class ShootingProblem:
         status = sample_orbit(
             system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0, 0.0,
             duration, np.ascontiguousarray(system.scale, dtype=np.float64), settings.rtol, settings.atol,
-            settings.max_steps, system.n_kinematic, states, outputs, y_end, stats,
+            system.period(parameter) / settings.steps_per_period, settings.max_steps, system.n_kinematic, states,
+            outputs, y_end, stats,
         )  # fmt: skip
         change = float(np.max(np.abs(y_end / system.scale - x))) if status == rb.SUCCESS else math.inf
         return PeriodicResponse(
