@@ -410,6 +410,9 @@ def test_a_coarse_grid_is_not_marched(monkeypatch: pytest.MonkeyPatch) -> None:
     settings = replace(settings, split_points=10**6, march_points=len(points) + 1)
     pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
     assert calls == [(1.9, 2.4)] and len(pieces) == 1 and not pieces[0].orbits
+    calls.clear()
+    pieces, _, _ = ContinuationMethod(settings=replace(settings, march_points=len(points))).branches(source, points)
+    assert calls == [] and len(pieces[0].orbits) == len(points) - 1  # as many as asked: marched
 
 
 def test_a_march_refuses_an_orbit_far_from_its_predictor(monkeypatch: pytest.MonkeyPatch) -> None:
