@@ -139,7 +139,8 @@ class ContinuationSweepSettings:
     #: Continue each curve first by marching over the requested values at fixed parameter
     #: (:func:`_marched`): a chord Newton at each value from the orbits before it, whose sampled
     #: orbit is the row there; pseudo-arclength continuation takes over where it fails (a fold, a
-    #: sharp turn) or the multipliers cross the unit circle (docs/periodic-orbits.md, "Marching").
+    #: sharp turn) or the multipliers cross the unit circle (docs/periodic-orbits.md, "The
+    #: continuation method of the sweeps", Marching).
     march: bool = True
     #: The fewest requested values for a march: on a coarse grid a predictor step can stride over
     #: a fold onto another branch within the reach (the rig's amplitude continuation over 2e-5,
@@ -612,7 +613,8 @@ def _marched(
     Where the curve is a graph over the parameter this costs no monodromy at most values: on
     the default vehicle's 200-point hydraulic sweep 65 monodromies, 48 other period maps and 714
     sampled orbits, against 164 monodromies, 588 maps and 502 sampled orbits by arclength
-    continuation and corrected rows (docs/periodic-orbits.md, "Marching")."""
+    continuation and corrected rows (docs/periodic-orbits.md, "The continuation method of the
+    sweeps", Marching)."""
     settings = landing.settings
     up = end > begin
     inside = [v for v in landing.values if (begin < v < end if up else end < v < begin)]
