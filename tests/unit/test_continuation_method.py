@@ -283,7 +283,7 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
     pieces, _, notes = ContinuationMethod(settings=settings, workers=2).branches(source, points)
     monkeypatch.undo()
     # the inner starts only cut the work: the fewest periods; the ends' as their settling times ask
-    assert {w: marched[w] for w in (2.025, 2.15, 2.275)} == dict.fromkeys((2.025, 2.15, 2.275), 10)
+    assert {w: marched[w] for w in (2.025, 2.15, 2.275)} == dict.fromkeys((2.025, 2.15, 2.275), 5)
     assert marched[1.9] == math.ceil(400.0 / (2 * math.pi / 1.9))  # 20 / (zeta w0) = 400 s
     assert marched[2.4] == math.ceil(400.0 / (2 * math.pi / 2.4))
     assert not notes and len(pieces) == 1

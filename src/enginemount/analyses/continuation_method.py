@@ -129,8 +129,9 @@ class ContinuationSweepSettings:
     #: time marching lasts at least: its linear transient down by exp(-20), 2e-9.
     start_decay: float = 20.0
     #: The fewest periods of a start; a segment's inner start marches this many (it only cuts
-    #: the work, and is dropped unless the curve from below arrives on its orbit).
-    min_start_periods: int = 10
+    #: the work, and is dropped unless the curve from below arrives on its orbit). 5: the default
+    #: vehicle's 20 settling times at 0.5 Hz (8.5 s; 10 periods, the value before, marched 20 s).
+    min_start_periods: int = 5
     #: From this many points on, the interval is cut into ``segments`` equal parts, the orbit
     #: from rest at each inner bound is a start too, and the parts are continued at once (on the
     #: workers, in order: one that is done takes the next).
@@ -429,7 +430,7 @@ class ContinuationMethod:
         floating in its gap), between ``min_start_periods`` and ``start_periods`` periods.
 
         A slow forcing thus marches as long as its transients need rather than a number of its
-        long periods: on the default vehicle (slowest decay 2.34 1/s) 10 periods instead of 40
+        long periods: on the default vehicle (slowest decay 2.34 1/s) 5 periods instead of 40
         at 0.5 Hz, the same 40 from 4.7 Hz up."""
         settings = self.settings
         n = system.scale.shape[0]
