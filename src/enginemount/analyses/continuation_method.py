@@ -564,7 +564,7 @@ def _continued(
     pseudo-arclength continuation goes on from the last marched point where the march stops."""
     if landing is not None:
         marched, done = _marched(problem, x, begin, end, s, landing)
-        if done or (len(marched.points) >= 2 and marched.points[-1].parameter == end):
+        if done:
             return marched
         if len(marched.points) >= 2:
             last = marched.points[-1]
@@ -662,10 +662,9 @@ def _marched(
     while pending:
         value = pending[0]
         last = curve.points[-1]
-        if len(curve.points) >= 3:
-            guess = _extrapolated(curve.points[-3:], value)
-        elif len(curve.points) == 2:
-            guess = _extrapolated(curve.points[-2:], value)
+        if len(curve.points) >= 2:
+            tail = curve.points[-3:]
+            guess = _lagrange(np.array([q.parameter for q in tail]), np.array([q.x for q in tail]), value)
         else:
             guess = last.x + (value - last.parameter) * slope if slope is not None else last.x.copy()
         try:
@@ -716,18 +715,6 @@ def _slope(lin: cont.Linearisation) -> np.ndarray | None:
     except np.linalg.LinAlgError:
         return None
     return slope if np.all(np.isfinite(slope)) else None
-
-
-def _extrapolated(points: Sequence[cont.BranchPoint], value: float) -> np.ndarray:
-    """The states at ``value`` on the polynomial (Lagrange, in the parameter) through ``points``."""
-    guess = np.zeros_like(points[0].x)
-    for i, a in enumerate(points):
-        weight = 1.0
-        for j, b in enumerate(points):
-            if j != i:
-                weight *= (value - b.parameter) / (a.parameter - b.parameter)
-        guess += weight * a.x
-    return guess
 
 
 def _same_orbit(s: cont.ContinuationSettings) -> float:
@@ -794,13 +781,20 @@ def _interpolate(parameters: np.ndarray, states: np.ndarray, value: float) -> np
     lam = parameters[order]
     if np.unique(lam).size < lam.size:
         return states[order[0]].copy()
+    return _lagrange(lam, states[order], value)
+
+
+def _lagrange(parameters: np.ndarray, states: np.ndarray, value: float) -> np.ndarray:
+    """The states at ``value`` on the polynomial through the rows of ``states`` at the distinct
+    ``parameters`` (Lagrange; summed in their order): an interpolation, or a march's predictor
+    beyond its last points."""
     guess = np.zeros(states.shape[1])
-    for i, li in enumerate(lam):
+    for i, li in enumerate(parameters):
         weight = 1.0
-        for j, lj in enumerate(lam):
+        for j, lj in enumerate(parameters):
             if j != i:
                 weight *= (value - lj) / (li - lj)
-        guess += weight * states[order[i]]
+        guess += weight * states[i]
     return guess
 
 

@@ -304,6 +304,11 @@ class ShootingProblem:
     def _duration(self, parameter: float) -> float:
         return self.multiple * self.system.period(parameter)
 
+    def _h_max(self, parameter: float) -> float:
+        """The largest step of the period map and of the sampled orbit (so that both take the
+        same steps): the forcing period over ``steps_per_period``."""
+        return self.system.period(parameter) / self.settings.steps_per_period
+
     def _run(self, x: np.ndarray, parameter: float, monodromy: bool) -> tuple[np.ndarray, np.ndarray]:
         system, settings = self.system, self.settings
         n = self.dimension
@@ -322,7 +327,7 @@ class ShootingProblem:
             sensitivity = np.zeros((0, 0))
         y_end = np.empty(n)
         stats = np.zeros(rb.N_STATS)
-        h_max = system.period(parameter) / settings.steps_per_period
+        h_max = self._h_max(parameter)
         start = time.perf_counter()
         status = period_map(
             system.rhs, system.jac, p, p_plus, p_minus, inv_two_delta,
@@ -401,8 +406,7 @@ class ShootingProblem:
         status = sample_orbit(
             system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0, 0.0,
             duration, np.ascontiguousarray(system.scale, dtype=np.float64), settings.rtol, settings.atol,
-            system.period(parameter) / settings.steps_per_period, settings.max_steps, system.n_kinematic, states,
-            outputs, y_end, stats,
+            self._h_max(parameter), settings.max_steps, system.n_kinematic, states, outputs, y_end, stats,
         )  # fmt: skip
         change = float(np.max(np.abs(y_end / system.scale - x))) if status == rb.SUCCESS else math.inf
         return PeriodicResponse(
