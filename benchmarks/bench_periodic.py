@@ -9,10 +9,11 @@ and both mount types, timed side by side in one run with a warm compile cache:
 (b) ``--method continuation``: shooting and pseudo-arclength continuation along each mount
     type's branch (:mod:`enginemount.analyses.continuation_method`).
 
-It prints each route's time, the ratio, the number of period maps and monodromy matrices the
-continuation spent per mount type, and the largest relative difference of the first-harmonic
-amplitudes (per output, relative to that output's largest amplitude over the sweep) between
-the two, over the points both solved. ``--quick`` runs 8 points over 5-15 Hz; its last line,
+It prints each route's time, the ratio, and the largest relative difference of the
+first-harmonic amplitudes (per output, relative to that output's largest amplitude over the
+sweep) between the two, over the points both solved. The work behind the times (period maps,
+monodromies, sampled orbits, step attempts) is counted by ``benchmarks/periodic_work.py``.
+``--quick`` runs 8 points over 5-15 Hz; its last line,
 like the full run's, is ``speedup: <ratio> max_diff: <relative difference>``.
 
 The shared 2-core machine's speed swings from run to run (the same time-marching sweep took

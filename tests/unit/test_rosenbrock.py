@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 import scipy.linalg
 from numba import njit
 
+from enginemount.components import hydraulic_mount as hem
+from enginemount.model import rig
+from enginemount.params.loading import load_mount
 from enginemount.solvers import rosenbrock as rb
 
 
@@ -90,6 +95,77 @@ def test_order_four() -> None:
         steps.append(stats[rb.STAT_STEPS])
     ratio = steps[1] / steps[0]
     assert 3.0 < ratio < 5.5  # 16^(2/4) = 4 for order 4 (3 would give 6.3, 5 would give 3)
+
+
+def test_predictive_step_control_on_the_flow_stop() -> None:
+    """Gustafsson's controller keeps steps from growing into rejections where the error rises:
+    the rig's hydraulic mount at 1 mm and 10 Hz, from rest over 20 periods (rtol 1e-6, the
+    largest step T / 16 as in a period map). Measured when the controller came in: 3.3 % of the
+    12,028 step attempts rejected with it, 11.6 % of 13,124 with the error's factor alone
+    (docs/performance.md, "The route"); the bound lies between. The controller's memory is
+    left in ``stats`` for the next call."""
+    parameters = load_mount("default").model.hydraulic
+    amplitude, frequency = 1e-3, 10.0
+    p = rig.pack(hem.pack(parameters), amplitude, frequency)
+    scale = hem.state_scales(parameters, amplitude, amplitude * 2.0 * math.pi * frequency)
+    z = np.zeros(hem.N_STATES)
+    stats = np.zeros(rb.N_STATS)
+    period = 1.0 / frequency
+    work = rb.make_workspace(scale, 0)
+    status = rb.advance(rig.rhs, rig.jac, 0.0, z, 20 * period, p, scale, 1e-6, 1e-8, period / 16, 10**6, stats, work, 0)
+    assert status == rb.SUCCESS
+    assert stats[rb.STAT_REJECTED] < 0.06 * stats[rb.STAT_STEPS]
+    assert 0.0 < stats[rb.STAT_H_ACCEPTED] <= period / 16
+    assert 1e-2 <= stats[rb.STAT_ERROR_ACCEPTED] <= 1.0
+
+
+@pytest.mark.parametrize(
+    ("err", "h", "h_accepted", "error_accepted"),
+    [
+        (0.8, 2e-3, 1e-3, 0.05),  # rising error after a doubled step: the prediction binds
+        (0.8, 1e-3, 2e-3, 0.05),  # a halved step: the prediction is smaller still
+        (0.5, 1e-3, 1e-3, 0.5),  # a steady error: both factors equal
+        (1e-4, 1e-3, 1e-3, 1e-2),  # a tiny error: growth capped
+        (0.8, 1e-3, 0.0, 1.0),  # no step accepted before: the error's factor alone
+    ],
+)
+def test_step_factor_is_gustafssons(err: float, h: float, h_accepted: float, error_accepted: float) -> None:
+    """The accepted step's factor against its formula (Hairer & Wanner II, section IV.8)."""
+    plain = min(6.0, max(0.2, 0.9 * err**-0.25))
+    predicted = min(6.0, max(0.2, 0.9 * (h / h_accepted) * (error_accepted / err**2) ** 0.25)) if h_accepted else plain
+    assert rb.step_factor(err, h, h_accepted, error_accepted) == pytest.approx(min(plain, predicted), rel=1e-12)
+
+
+def test_controller_memory_skips_a_step_cut_to_land() -> None:
+    """A step cut short to land on the interval's end leaves the controller's memory (the last
+    accepted step and its error) as it was, and the memory passes to the next call in ``stats``."""
+    a = np.array([[0.0, 1.0], [-40.0, -0.4]])
+    p = np.concatenate([a.ravel(), [0.0, 3.0], [7.0]])
+    z = np.array([1.0, 0.0])
+    scale = np.ones(2)
+    stats = np.zeros(rb.N_STATS)
+    work = rb.make_workspace(scale, 0)
+    assert rb.advance(linear_rhs, linear_jac, 0.0, z, 1.0, p, scale, 1e-6, 1e-6, 1.0, 10**6, stats, work, 0) == 0
+    memory = stats[rb.STAT_H_ACCEPTED], stats[rb.STAT_ERROR_ACCEPTED]
+    assert 0.0 < memory[0] < 1.0 and 1e-2 <= memory[1] <= 1.0
+    steps = stats[rb.STAT_STEPS]
+    assert rb.advance(linear_rhs, linear_jac, 1.0, z, 1.0 + 1e-9, p, scale, 1e-6, 1e-6, 1.0, 10**6, stats, work, 0) == 0
+    assert stats[rb.STAT_STEPS] == steps + 1
+    assert (stats[rb.STAT_H_ACCEPTED], stats[rb.STAT_ERROR_ACCEPTED]) == memory
+    # steps held far below the tolerance's by h_max: the remembered error is floored at 1e-2,
+    # so that a very accurate step does not hold back the next one's growth (rodas.f)
+    stats = np.zeros(rb.N_STATS)
+    assert rb.advance(linear_rhs, linear_jac, 0.0, z, 0.1, p, scale, 1e-6, 1e-6, 1e-3, 10**6, stats, work, 0) == 0
+    assert stats[rb.STAT_ERROR_ACCEPTED] == 1e-2
+
+
+def test_retry_factor() -> None:
+    """A rejected step is cut by the error's own factor (at least 0.2), and to a tenth only on a
+    repeated rejection before any step was accepted."""
+    assert rb.retry_factor(3.0, False, False) == pytest.approx(0.9 * 3.0**-0.25)
+    assert rb.retry_factor(3.0, True, True) == pytest.approx(0.9 * 3.0**-0.25)
+    assert rb.retry_factor(1e6, True, True) == pytest.approx(0.2)
+    assert rb.retry_factor(3.0, True, False) == pytest.approx(0.1)
 
 
 def test_lu_solve_matches_numpy() -> None:

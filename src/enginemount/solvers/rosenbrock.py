@@ -22,6 +22,9 @@ once and cached on disk for every model.
 States are integrated in scaled form z = y / scale, so that the error norm and the pivoting
 of the LU factorisation see quantities of order one whatever their units (pressures of 1e5 Pa
 next to flows of 1e-5 m^3/s). ``atol`` is therefore relative to ``scale``.
+
+The step size follows the error estimate with Gustafsson's predictive controller (rodas.f's
+default; docs/performance.md, "The route").
 """
 
 from __future__ import annotations
@@ -104,9 +107,13 @@ STATUS_TEXT = {
     NOT_FINITE: "solution became non-finite",
 }
 
-# Layout of the statistics vector ``stats`` (float64, length N_STATS).
-STAT_STEPS, STAT_REJECTED, STAT_RHS, STAT_JAC, STAT_H = range(5)
-N_STATS = 5
+# Layout of the statistics vector ``stats`` (float64, length N_STATS): step attempts, rejected
+# attempts, right-hand side and Jacobian evaluations, the step to try next, and the step
+# controller's memory of the last accepted step (its size, 0 before the first, and its error).
+STAT_STEPS, STAT_REJECTED, STAT_RHS, STAT_JAC, STAT_H, STAT_H_ACCEPTED, STAT_ERROR_ACCEPTED = range(7)
+N_STATS = 7
+#: Step-size factors: the safety factor, the largest growth and the largest cut of one step.
+SAFETY, GROWTH, CUT = 0.9, 6.0, 0.2
 
 
 @njit(cache=True)
@@ -235,6 +242,32 @@ def _solve(
         b[r] = tmp[r - k]
 
 
+@njit(cache=True)
+def step_factor(err: float, h: float, h_accepted: float, error_accepted: float) -> float:
+    """The next step after an accepted step ``h`` of error ``err`` (the scaled RMS norm of the
+    embedded estimate, at most 1), as a factor of ``h``: the error's own SAFETY err^(-1/ORDER)
+    and, after an earlier accepted step (``h_accepted`` > 0, of error ``error_accepted``), no more
+    than Gustafsson's prediction SAFETY (h / h_accepted) (error_accepted / err^2)^(1/ORDER), which
+    keeps a step from growing into a rejection where the error is rising (Hairer & Wanner II,
+    section IV.8; rodas.f's default); each between CUT and GROWTH."""
+    e = max(err, 1e-10)
+    factor = min(GROWTH, max(CUT, SAFETY / e ** (1.0 / ORDER)))
+    if h_accepted > 0.0:
+        predicted = SAFETY * (h / h_accepted) / (e**2 / error_accepted) ** (1.0 / ORDER)
+        factor = min(factor, min(GROWTH, max(CUT, predicted)))
+    return factor
+
+
+@njit(cache=True)
+def retry_factor(err: float, repeated: bool, started: bool) -> float:
+    """The step after a rejected one of error ``err`` (> 1), as a factor of it: a tenth on a
+    repeated rejection before any step was accepted (``started`` False: the first step's size is
+    a guess; rodas.f), otherwise the error's own factor, at least CUT."""
+    if repeated and not started:
+        return 0.1
+    return min(GROWTH, max(CUT, SAFETY / max(err, 1e-10) ** (1.0 / ORDER)))
+
+
 @njit(cache=True, nogil=True)
 def advance(
     rhs: RhsFunction,
@@ -255,7 +288,8 @@ def advance(
     """Advance scaled state ``z`` in place from ``t`` to exactly ``t_end``.
 
     The step to try first is ``stats[STAT_H]``, and the step the controller proposes next is
-    left there, so successive calls continue smoothly. ``work`` comes from
+    left there, with the controller's memory of the last accepted step, so successive calls
+    continue smoothly. ``work`` comes from
     :func:`make_workspace` with the same ``n_kin``. Returns a status code.
     """
     none = (np.zeros((0, 0)), np.zeros((6, 0, 0)), np.zeros((0, 0)), np.zeros((2, 0)), np.zeros((0, 0)))
@@ -469,6 +503,8 @@ def advance_variational(
     if not h_try > 0.0:
         h_try = min(1e-6, t_end - t)
     steps = 0
+    h_accepted = stats[STAT_H_ACCEPTED]
+    error_accepted = stats[STAT_ERROR_ACCEPTED]
     sample = 0
     while sample < dense_times.shape[0] and dense_times[sample] < t:
         sample += 1
@@ -553,8 +589,13 @@ def advance_variational(
                 last = False
                 rejected = True
                 continue
-            fac = min(6.0, max(0.2, 0.9 / max(err, 1e-10) ** (1.0 / ORDER)))
             if err <= 1.0:
+                fac = step_factor(err, h, h_accepted, error_accepted)
+                if not last:  # a step cut to land on t_end says little of the error's trend
+                    h_accepted = h
+                    error_accepted = max(1e-2, err)
+                    stats[STAT_H_ACCEPTED] = h_accepted
+                    stats[STAT_ERROR_ACCEPTED] = error_accepted
                 if var[0].shape[1] > 0:
                     _variational_step(
                         rhs, jac, t, h, z, k, p, scale, ratio, jy, n_kin, matrix, piv, var, p_plus, p_minus,
@@ -581,7 +622,7 @@ def advance_variational(
                 h_try = max(proposal, h_try) if last and proposal < h_try else proposal
                 break
             stats[STAT_REJECTED] += 1.0
-            h *= 0.1 if rejected else fac
+            h *= retry_factor(err, rejected, h_accepted > 0.0)
             rejected = True
             last = False
         stats[STAT_H] = h_try

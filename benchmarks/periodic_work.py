@@ -1,0 +1,114 @@
+"""Benchmark: the work of the continuation route, counted (run by hand, not in the tests).
+
+    python benchmarks/periodic_work.py [--points 200] [--mount-types hydraulic rubber]
+        [--method continuation|time] [--json FILE]
+
+On the default vehicle (``paper``), the road sweep of ``bench_periodic.py`` (5 mm, in phase,
+0.5-30 Hz) on one thread, once per mount type, by ``--method continuation`` (the default) or
+``time``. It counts what the route integrates, by kind:
+
+- period maps (the residual alone), monodromy matrices (the variational equations along the
+  same steps) and sampled orbits (a period map with the orbit's outputs, the rows);
+- time marching towards a steady state (the continuation's starts; every point of ``time``),
+  in runs and forcing periods;
+- for each kind, the integrator's step attempts (accepted and rejected) and rejections.
+
+Unlike the wall-clock times of ``bench_periodic.py``, these counts do not depend on the load of
+the shared machine, so two versions of the code compare exactly; the CPU seconds of the run
+are printed beside them. The counters wrap the shooting problem's and the sweep's methods for
+the run only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from enginemount.analyses import methods
+from enginemount.analyses.frequency_response import road_sweep
+from enginemount.params.loading import load_vehicle
+from enginemount.solvers import shooting
+
+AMPLITUDE = 5e-3
+
+
+def counted(mount_type: str, frequencies: np.ndarray, method: str) -> dict[str, Any]:
+    """The counts of one sweep of one mount type by ``method``, on one thread."""
+    counts: Counter[str] = Counter()
+    problem = shooting.ShootingProblem
+    run, orbit, march = problem._run, problem.orbit, methods.SteadyStateRun.run
+
+    def counted_run(self: shooting.ShootingProblem, x: np.ndarray, parameter: float, monodromy: bool) -> Any:
+        kind = "monodromy" if monodromy else "map"
+        before = self.steps
+        out = run(self, x, parameter, monodromy)
+        counts[kind] += 1
+        counts[f"{kind}_steps"] += self.steps - before
+        return out
+
+    def counted_orbit(self: shooting.ShootingProblem, x: np.ndarray, parameter: float) -> Any:
+        response = orbit(self, x, parameter)
+        counts["sampled"] += 1
+        counts["sampled_steps"] += response.steps
+        counts["sampled_rejected"] += response.rejected
+        return response
+
+    def counted_march(self: Any, initial_state: np.ndarray | None = None, max_periods: int | None = None) -> Any:
+        response = march(self, initial_state, max_periods)
+        counts["marched"] += 1
+        counts["marched_periods"] += response.periods
+        counts["marched_steps"] += response.steps
+        counts["marched_rejected"] += response.rejected
+        return response
+
+    vehicle = load_vehicle("paper").model
+    problem._run = counted_run  # type: ignore[method-assign]
+    problem.orbit = counted_orbit  # type: ignore[method-assign]
+    methods.SteadyStateRun.run = counted_march  # type: ignore[method-assign]
+    try:
+        cpu = time.process_time()
+        result = road_sweep(vehicle, frequencies, amplitude=AMPLITUDE, mount_types=[mount_type],
+                            method=method, workers=1)  # fmt: skip
+        cpu = time.process_time() - cpu
+    finally:
+        problem._run, problem.orbit = run, orbit  # type: ignore[method-assign]
+        methods.SteadyStateRun.run = march  # type: ignore[method-assign]
+    record: dict[str, Any] = dict(counts)
+    record["cpu_s"] = cpu
+    record["failed_points"] = int(result.attrs["n_failures"])
+    return record
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--points", type=int, default=200)
+    parser.add_argument("--mount-types", nargs="+", default=["hydraulic", "rubber"])
+    parser.add_argument("--method", choices=["continuation", "time"], default="continuation")
+    parser.add_argument("--json", type=Path, default=None)
+    args = parser.parse_args()
+    frequencies = np.linspace(0.5, 30.0, args.points)
+    for name in args.mount_types:
+        counted(name, frequencies[:2], args.method)  # warm the compile cache of each route
+    records = {name: counted(name, frequencies, args.method) for name in args.mount_types}
+    print(f"points: {frequencies.size}, {frequencies[0]:g}-{frequencies[-1]:g} Hz, --method {args.method}, one thread")
+    for name, r in records.items():
+        print(f"{name}: {r['cpu_s']:.2f} s CPU, {r['failed_points']} failed points")
+        print(f"  period maps {r.get('map', 0)} ({r.get('map_steps', 0)} step attempts), "
+              f"monodromies {r.get('monodromy', 0)} ({r.get('monodromy_steps', 0)}), "
+              f"sampled orbits {r.get('sampled', 0)} ({r.get('sampled_steps', 0)}, "
+              f"{r.get('sampled_rejected', 0)} rejected)")  # fmt: skip
+        print(f"  time marching {r.get('marched', 0)} runs: {r.get('marched_periods', 0)} periods "
+              f"({r.get('marched_steps', 0)} step attempts, {r.get('marched_rejected', 0)} rejected)")  # fmt: skip
+    if args.json is not None:
+        record = {"points": int(frequencies.size), "method": args.method, "mount_types": records}
+        args.json.write_text(json.dumps(record, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
