@@ -19,7 +19,9 @@ like the full run's, is ``speedup: <ratio> max_diff: <relative difference>``.
 The shared 2-core machine's speed swings from run to run (the same time-marching sweep took
 29.6 to 37.7 s on one day), so each route runs ``--repeat`` times, alternately (time,
 continuation, time, ...), and the speedup is the ratio of the median times; each pair's ratio
-is printed too (``--quick``: once).
+is printed too (``--quick``: once). The process's CPU seconds of each run (all threads) are
+printed beside them: they do not count the time the host gave other guests (the kernel's steal
+time), which the wall-clock times do; a neighbour's load on shared caches slows both.
 """
 
 from __future__ import annotations
@@ -37,11 +39,12 @@ from enginemount.params.loading import load_vehicle
 AMPLITUDE = 5e-3
 
 
-def _run(method: str, frequencies: np.ndarray, types: list[str], workers: int) -> tuple[float, object]:
+def _run(method: str, frequencies: np.ndarray, types: list[str], workers: int) -> tuple[float, float, object]:
+    """Wall-clock seconds, the process's CPU seconds (all its threads) and the result."""
     vehicle = load_vehicle("paper").model
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     result = road_sweep(vehicle, frequencies, amplitude=AMPLITUDE, mount_types=types, method=method, workers=workers)
-    return time.perf_counter() - start, result
+    return time.perf_counter() - start, time.process_time() - cpu, result
 
 
 def main() -> None:
@@ -59,12 +62,16 @@ def main() -> None:
     _run("continuation", frequencies[:2], types, args.workers)
     times: list[float] = []
     conts: list[float] = []
+    cpu_times: list[float] = []
+    cpu_conts: list[float] = []
     repeat = args.repeat if args.repeat is not None else (1 if args.quick else 3)
     for _ in range(max(1, repeat)):
-        seconds, by_time = _run("time", frequencies, types, args.workers)
+        seconds, cpu, by_time = _run("time", frequencies, types, args.workers)
         times.append(seconds)
-        seconds, by_cont = _run("continuation", frequencies, types, args.workers)
+        cpu_times.append(cpu)
+        seconds, cpu, by_cont = _run("continuation", frequencies, types, args.workers)
         conts.append(seconds)
+        cpu_conts.append(cpu)
     t_time, t_cont = float(np.median(times)), float(np.median(conts))
     worst = 0.0
     for name in ("engine_z", "engine_rx", "engine_ry", "body_z", "transmitted_force_z"):
@@ -83,10 +90,15 @@ def main() -> None:
     print(f"continuation:  {t_cont:.2f} s median of {', '.join(f'{t:.2f}' for t in conts)} "
           f"({failed_cont} failed points, {branches} branches)")  # fmt: skip
     print(f"pairs: {', '.join(f'{r:.2f}x' for r in pairs)}")
+    c_time, c_cont = float(np.median(cpu_times)), float(np.median(cpu_conts))
+    print(f"CPU seconds (all threads): time marching {c_time:.2f} median of "
+          f"{', '.join(f'{t:.2f}' for t in cpu_times)}, continuation {c_cont:.2f} median of "
+          f"{', '.join(f'{t:.2f}' for t in cpu_conts)}, ratio {c_time / c_cont:.3g}")  # fmt: skip
     record = {
         "points": int(frequencies.size), "workers": args.workers, "time_s": t_time, "continuation_s": t_cont,
         "speedup": t_time / t_cont, "max_diff": worst, "failed_time": failed_time, "failed_continuation": failed_cont,
         "branches": int(branches), "time_runs_s": times, "continuation_runs_s": conts, "pair_speedups": pairs,
+        "time_cpu_s": cpu_times, "continuation_cpu_s": cpu_conts, "cpu_speedup": c_time / c_cont,
     }  # fmt: skip
     if args.json is not None:
         args.json.write_text(json.dumps(record, indent=2) + "\n")
