@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
-from enginemount.analyses.continuation_method import ContinuationMethod, ContinuationSweepSettings
+from enginemount.analyses.continuation_method import ContinuationMethod, ContinuationSweepSettings, _march_values
 from enginemount.analyses.methods import SteadyStateRun
 from enginemount.analyses.points import Key, PointRecord
 from enginemount.solvers import continuation as ct
@@ -403,16 +403,28 @@ def test_a_march_hands_over_to_arclength_before_a_fold(monkeypatch: pytest.Monke
     assert pieces[2].branch.parameters[-1] == 2.4
 
 
-def test_a_coarse_grid_is_not_marched(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Below ``march_points`` requested values the curve is continued by arclength alone."""
+def test_march_values_close_the_wide_gaps() -> None:
+    """A march steps through the requested values and, in each gap wider than the interval over
+    ``march_points`` - 1, equally spaced values closing it to that width."""
+    np.testing.assert_allclose(_march_values([2.4, 1.9, 2.0], 6), [1.9, 2.0, 2.1, 2.2, 2.3, 2.4])
+    assert _march_values([1.9, 2.0, 2.1], 3) == (1.9, 2.0, 2.1)  # no gap wider than 0.1
+    values = _march_values([2e-5, 1e-4, 1e-3], 32)  # the rig's amplitude continuation
+    assert values[0] == 2e-5 and values[-1] == 1e-3 and {1e-4, 1e-3} <= set(values)
+    assert max(np.diff(values)) <= (1e-3 - 2e-5) / 31 * (1 + 1e-12) and len(values) == 33
+
+
+def test_a_coarse_grid_is_marched_through_values_between(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Below ``march_points`` requested values the march steps through values between them as
+    well (no arclength continuation above the folds); only the requested values have rows."""
     source, points, settings = _above_the_folds(march=True)
     calls = _counting(monkeypatch)
-    settings = replace(settings, split_points=10**6, march_points=len(points) + 1)
+    settings = replace(settings, split_points=10**6, march_points=4 * len(points))
     pieces, _, _ = ContinuationMethod(settings=settings).branches(source, points)
-    assert calls == [(1.9, 2.4)] and len(pieces) == 1 and not pieces[0].orbits
-    calls.clear()
-    pieces, _, _ = ContinuationMethod(settings=replace(settings, march_points=len(points))).branches(source, points)
-    assert calls == [] and len(pieces[0].orbits) == len(points) - 1  # as many as asked: marched
+    requested = [float(w) for _, w in points]
+    assert calls == [] and len(pieces) == 1
+    assert sorted(pieces[0].orbits) == requested[1:]  # the start's row is sampled after the march
+    marched = pieces[0].branch.parameters
+    assert len(marched) >= 4 * len(points) - 1 and max(np.diff(marched)) <= 0.5 / (4 * len(points) - 1) + 1e-12
 
 
 def test_a_march_refuses_an_orbit_far_from_its_predictor(monkeypatch: pytest.MonkeyPatch) -> None:

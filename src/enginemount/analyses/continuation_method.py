@@ -143,9 +143,10 @@ class ContinuationSweepSettings:
     #: sharp turn) or the multipliers cross the unit circle (docs/periodic-orbits.md, "The
     #: continuation method of the sweeps", Marching).
     march: bool = True
-    #: The fewest requested values for a march: on a coarse grid a predictor step can stride over
-    #: a fold onto another branch within the reach (the rig's amplitude continuation over 2e-5,
-    #: 1e-4 and 1e-3 m did), and arclength continuation and rows cost little there anyway.
+    #: The fewest values a march steps through: a coarser grid is marched through equally spaced
+    #: values between the requested ones as well (their orbits are not rows), because on a coarse
+    #: grid a predictor step can stride over a fold onto another branch within the reach (the
+    #: rig's amplitude continuation over 2e-5, 1e-4 and 1e-3 m did, marched over those alone).
     march_points: int = 32
     #: The most values a march passes without a monodromy at one of them (for the multipliers,
     #: the stability, and a fresh chord Jacobian): on the default vehicle's 200-point hydraulic
@@ -260,8 +261,11 @@ class ContinuationMethod:
             starts = starts[:1]
         curves: list[tuple[str, cont.Branch]] = []
         notes: list[str] = []
-        marching = self.settings.march and len(points) >= self.settings.march_points
-        landing = _Landing(tuple(values), {}, self.settings) if marching else None
+        marching = self.settings.march and low != high
+        landing = (
+            _Landing(_march_values(values, self.settings.march_points), {}, self.settings, frozenset(values))
+            if marching else None
+        )  # fmt: skip
         jobs = [(point, begin, end, name, state) for point, begin, end in ends for name, state in starts]
         parts = self.settings.segments if low != high and len(points) >= self.settings.split_points else 1
         bounds = [low + (high - low) * k / parts for k in range(parts)] + [high]
@@ -582,20 +586,39 @@ def _continued(
 
 @dataclass(frozen=True)
 class _Landing:
-    """What a march needs: the requested values (ascending), the sampled orbits it finds at them
-    (by value and state, filled by :func:`_marched`), and the method's settings."""
+    """What a march needs: the values it steps through (ascending: the requested ones and any
+    between them, :func:`_march_values`), the sampled orbits it finds at the requested ones (by
+    value and state, filled by :func:`_marched`), the method's settings, and the requested
+    values."""
 
     values: tuple[float, ...]
     responses: dict[tuple[float, bytes], PeriodicResponse]
     settings: ContinuationSweepSettings
+    requested: frozenset[float]
+
+
+def _march_values(values: Sequence[float], count: int) -> tuple[float, ...]:
+    """The requested values (ascending) and, in each gap between two of them wider than the
+    interval over ``count`` - 1, equally spaced values that close it to that width: a march's
+    step is never wider than on a grid of ``count`` values (on a coarse grid a step could stride
+    over a fold onto another branch within the reach)."""
+    ordered = sorted(set(values))
+    widest = (ordered[-1] - ordered[0]) / max(count - 1, 1)
+    out = [ordered[0]]
+    for a, b in itertools.pairwise(ordered):
+        parts = max(1, math.ceil((b - a) / widest * (1.0 - 1e-12)))
+        out.extend(a + (b - a) * k / parts for k in range(1, parts))
+        out.append(b)
+    return tuple(out)
 
 
 def _marched(
     problem: ShootingProblem, x: np.ndarray, begin: float, end: float, s: cont.ContinuationSettings,
     landing: _Landing,
 ) -> tuple[cont.Branch, bool]:  # fmt: skip
-    """The curve from the orbit x at ``begin`` marched over the requested values towards ``end``
-    (and ``end`` itself), and whether it got there.
+    """The curve from the orbit x at ``begin`` marched over ``landing``'s values towards ``end``
+    (the requested values and any between them, :func:`_march_values`; and ``end`` itself), and
+    whether it got there.
 
     At each value, a chord Newton at that fixed value (the continuation's Jacobian kept from
     the last monodromy, Broyden-updated within the corrector) from the quadratic through the
@@ -612,8 +635,9 @@ def _marched(
       of them, so that arclength continuation locates the event from there.
 
     Where the curve is a graph over the parameter this costs no monodromy at most values: on
-    the default vehicle's 200-point hydraulic sweep 65 monodromies, 48 other period maps and 714
-    sampled orbits, against 164 monodromies, 588 maps and 502 sampled orbits by arclength
+    the default vehicle's 200-point hydraulic sweep 62 monodromies, 45 other period maps and 732
+    sampled orbits (`benchmarks/periodic_work.py`), against 164 monodromies, 588 maps and 502
+    sampled orbits (before the integrator's predictive step control) by arclength
     continuation and corrected rows (docs/periodic-orbits.md, "The continuation method of the
     sweeps", Marching)."""
     settings = landing.settings
@@ -701,7 +725,7 @@ def _marched(
         add(result.x, value, own, result.iterations, calls)
         if own is not None:
             known = len(curve.points) - 1
-        if value in landing.values:
+        if value in landing.requested:
             key = (value, result.x.tobytes())
             landing.responses[key] = held[0]
             found.append(key)
@@ -829,11 +853,17 @@ def _cut(
             continue
         points = curve.points[a : b + 1]
         inner = points[1:-1] or points
-        # a marched piece's inner points may have no multipliers: then its ends' (no crossing between)
-        flags = [p.stable for p in inner if p.stable is not None] or [p.stable for p in points if p.stable is not None]
+        ends = (kinds.get(a, "start" if a == 0 else "end"), kinds.get(b, "end"))
+        flags = [p.stable for p in inner if p.stable is not None]
+        if not flags:
+            # a marched piece's inner points may have no multipliers: then its ends' (no crossing
+            # between), but not an event's, whose multiplier lies on the unit circle (its flag is
+            # round-off), unless both ends are events
+            sides = zip((points[0], points[-1]), ends, strict=True)
+            plain = [q.stable for q, kind in sides if kind in ("start", "end")]
+            flags = [f for f in plain if f is not None] or [q.stable for q in points if q.stable is not None]
         stable = None if not flags else bool(sum(flags) * 2 > len(flags))
         piece = cont.Branch(points=list(points), problem=curve.problem, period_multiple=curve.period_multiple)
-        ends = (kinds.get(a, "start" if a == 0 else "end"), kinds.get(b, "end"))
         orbits = {}
         for q in points:
             response = (responses or {}).get((q.parameter, q.x.tobytes()))
