@@ -839,7 +839,7 @@ def _at(point: Key, value: float) -> Key:
 
 
 def _cut(
-    curve: cont.Branch, label: str, first: int, responses: dict[tuple[float, bytes], PeriodicResponse] | None = None
+    curve: cont.Branch, label: str, first: int, responses: dict[tuple[float, bytes], PeriodicResponse]
 ) -> list[Piece]:
     """The pieces of a curve between its located events (each event's orbit ends one piece
     and starts the next), each with the sampled orbits of its marched points (``responses``,
@@ -866,7 +866,7 @@ def _cut(
         piece = cont.Branch(points=list(points), problem=curve.problem, period_multiple=curve.period_multiple)
         orbits = {}
         for q in points:
-            response = (responses or {}).get((q.parameter, q.x.tobytes()))
+            response = responses.get((q.parameter, q.x.tobytes()))
             if response is not None:
                 orbits[q.parameter] = response
         pieces.append(Piece(first + len(pieces), piece, stable, label, ends, orbits))

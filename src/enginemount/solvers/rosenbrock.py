@@ -243,6 +243,12 @@ def _solve(
 
 
 @njit(cache=True)
+def _error_factor(err: float) -> float:
+    """The error's own step factor SAFETY err^(-1/ORDER), between CUT and GROWTH."""
+    return min(GROWTH, max(CUT, SAFETY / max(err, 1e-10) ** (1.0 / ORDER)))
+
+
+@njit(cache=True)
 def step_factor(err: float, h: float, h_accepted: float, error_accepted: float) -> float:
     """The next step after an accepted step ``h`` of error ``err`` (the scaled RMS norm of the
     embedded estimate, at most 1), as a factor of ``h``: the error's own SAFETY err^(-1/ORDER)
@@ -250,10 +256,9 @@ def step_factor(err: float, h: float, h_accepted: float, error_accepted: float) 
     than Gustafsson's prediction SAFETY (h / h_accepted) (error_accepted / err^2)^(1/ORDER), which
     keeps a step from growing into a rejection where the error is rising (Hairer & Wanner II,
     section IV.8; rodas.f's default); each between CUT and GROWTH."""
-    e = max(err, 1e-10)
-    factor = min(GROWTH, max(CUT, SAFETY / e ** (1.0 / ORDER)))
+    factor = _error_factor(err)
     if h_accepted > 0.0:
-        predicted = SAFETY * (h / h_accepted) / (e**2 / error_accepted) ** (1.0 / ORDER)
+        predicted = SAFETY * (h / h_accepted) / (max(err, 1e-10) ** 2 / error_accepted) ** (1.0 / ORDER)
         factor = min(factor, min(GROWTH, max(CUT, predicted)))
     return factor
 
@@ -265,7 +270,7 @@ def retry_factor(err: float, repeated: bool, started: bool) -> float:
     a guess; rodas.f), otherwise the error's own factor, at least CUT."""
     if repeated and not started:
         return 0.1
-    return min(GROWTH, max(CUT, SAFETY / max(err, 1e-10) ** (1.0 / ORDER)))
+    return _error_factor(err)
 
 
 @njit(cache=True, nogil=True)
