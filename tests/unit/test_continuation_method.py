@@ -486,3 +486,81 @@ def test_a_row_starts_from_the_hermite_orbit_and_the_interpolated_jacobian() -> 
     assert _start_of_row(nearer, 1.75)[1] is lin_a  # the only one
     both_far = ct.Branch(points=[point(1.0, None), point(2.0, lin_b)])
     assert _start_of_row(both_far, 1.25)[1] is lin_b
+
+
+@dataclass(frozen=True)
+class OddHardening(Hardening):
+    """The hardening Duffing declared odd under half a period's shift, as it is: its orbits from
+    rest are symmetric, y(t + T/2) = -y(t), and continued by the half-period map."""
+
+    def forced_system(self, points: Sequence[Key]) -> rs.ReferenceSystem:
+        return replace(self.system(), half_period_odd=True)
+
+
+@dataclass(frozen=True)
+class OddTwinWell(TwinWell):
+    """The twin-well Duffing declared odd under half a period's shift, as it is: its orbit in
+    the right well is not symmetric, so it must be continued by the whole period's map."""
+
+    def forced_system(self, points: Sequence[Key]) -> rs.ReferenceSystem:
+        return replace(self.system(), half_period_odd=True)
+
+
+def test_the_duffing_oscillators_are_half_period_odd() -> None:
+    from enginemount.solvers.shooting import half_period_odd
+
+    for system, value in ((Hardening().system(), 1.5), (TwinWell().system(), 0.25)):
+        assert half_period_odd(system.rhs, system.output, system.pack(value), system.period(value), system.scale, 2)
+        # over a third of the period instead, the forcing is not reversed
+        assert not half_period_odd(
+            system.rhs, system.output, system.pack(value), system.period(value) * 2 / 3, system.scale, 2
+        )
+
+
+def test_symmetric_orbits_are_continued_by_the_half_period_map_through_the_folds() -> None:
+    """Declared odd, the hardening Duffing's curve is continued by the half-period map (its
+    multipliers squared for the whole period), and gives the orbits of the whole period's map
+    over 0.8-2.4, three in the fold region, with the same stability: amplitudes to 1e-6 of each
+    (the Newton tolerance 1e-9 of both, and their different step sequences at rtol 1e-9)."""
+    points = [("duffing", float(w)) for w in np.linspace(0.8, 2.4, 12)]
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2),
+        start_periods=200, special_starts=False, row_tolerance=1e-9, split_points=10**6,
+    )  # fmt: skip
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(OddHardening(), points)
+    assert pieces and all(isinstance(p.branch.problem, ShootingProblem) and p.branch.problem.half for p in pieces)
+    halved = list(ContinuationMethod(settings=settings).solve(OddHardening(), points))
+    whole = list(ContinuationMethod(settings=settings).solve(Hardening(), points))
+    assert max(len(r.orbits) for r in halved) == 3
+    for a, b in zip(halved, whole, strict=True):
+        assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
+
+        def key(o: object) -> float:
+            return float(abs(o.harmonics[0, 0]))  # type: ignore[attr-defined]
+
+        for oa, ob in zip(sorted(a.orbits, key=key), sorted(b.orbits, key=key), strict=True):
+            assert key(oa) == pytest.approx(key(ob), rel=1e-6)
+            assert oa.stable == ob.stable
+    off = replace(settings, half_period=False)
+    pieces, _, _ = ContinuationMethod(settings=off).branches(OddHardening(), points)
+    assert not any(p.branch.problem.half for p in pieces if isinstance(p.branch.problem, ShootingProblem))
+
+
+def test_an_asymmetric_orbit_of_an_odd_system_is_continued_by_the_whole_period_map() -> None:
+    """In the right well of the twin-well Duffing the orbit is not symmetric (max |y(t + T/2) +
+    y(t)| about 2 on the scaled state, far above ``symmetric_orbit``): declared odd or not, the
+    method continues it by the whole period's map and finds the same orbits past the doubling."""
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2, max_parameter_step=0.01),
+        start_periods=200,
+    )
+    points = [("twin", g) for g in (0.22, 0.25, 0.275)]
+    pieces, _, _ = ContinuationMethod(settings=settings).branches(OddTwinWell(), points)
+    assert pieces and not any(p.branch.problem.half for p in pieces if isinstance(p.branch.problem, ShootingProblem))
+    declared = list(ContinuationMethod(settings=settings).solve(OddTwinWell(), points))
+    plain = list(ContinuationMethod(settings=settings).solve(TwinWell(), points))
+    for a, b in zip(declared, plain, strict=True):
+        assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
+        assert np.allclose(a.harmonics, b.harmonics, rtol=1e-9, atol=1e-12)

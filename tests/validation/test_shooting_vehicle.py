@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from enginemount.analyses.vehicle_sweeps import RoadSweep, SweepSettings
+from enginemount.analyses.vehicle_sweeps import EngineSweep, RoadSweep, SweepSettings
 from enginemount.model import vehicle as vm
 from enginemount.params.loading import load_vehicle
 from enginemount.solvers.continuation import ContinuationSettings, correct
@@ -105,3 +105,58 @@ def test_shooting_orbit_equals_time_marching(sweeps: dict[str, RoadSweep], kind:
     assert again.converged and again.periods <= reference.periods
     assert np.max(np.abs(np.abs(again.harmonics(1)[:, 0]) - ours) / np.max(ours)) <= 1e-3
     assert math.isfinite(orbit.change)
+
+
+def test_the_road_is_half_period_odd_and_the_crank_train_is_not(sweeps: dict[str, RoadSweep]) -> None:
+    """A road sine under every wheel (any phases) makes the vehicle odd under a shift of half a
+    period, f(-y, t + T/2) = -f(y, t), its outputs too (to round-off); the crank train's even
+    orders do not, and a half-period map is refused there."""
+    for kind in ("hydraulic", "rubber"):
+        assert sweeps[kind].forced_system([(kind, 10.0)]).half_period_odd
+    vehicle = load_vehicle("paper").model
+    engine = EngineSweep({"hydraulic": vm.build_model(vehicle, "hydraulic")}, SweepSettings())
+    system = engine.forced_system([("hydraulic", 3000.0)])
+    assert not system.half_period_odd
+    with pytest.raises(ValueError, match="half-period"):
+        ShootingProblem(system, half=True)
+
+
+def test_the_half_period_map_gives_the_whole_period_orbit(sweeps: dict[str, RoadSweep]) -> None:
+    """At 10 Hz on hydraulic mounts the orbit is symmetric, y(t + T/2) = -y(t). Newton on the
+    half-period map (then y -> -y) finds the orbit Newton on the whole period's map finds
+    (1e-6 of the scaled state: both to a 1e-8 tolerance, on step sequences of rtol 1e-8); its
+    eight largest multipliers, the squares of the half map's, equal the whole period's to 1e-3
+    (the finite-difference test's bound); its Jacobian -Phi_h - I and dR/df equal finite
+    differences of its residual as above; and its sampled orbit, the half period's samples
+    followed by their negatives, the whole period's to 1e-5 of the largest output."""
+    kind, f = "hydraulic", 10.0
+    whole = _problem(sweeps[kind], kind, f, 1e-8)
+    half = whole.halved()
+    start = sweeps[kind].steady_state_run((kind, f)).run()
+    x0 = start.final_state / whole.system.scale
+    settings = ContinuationSettings(tolerance=1e-8)
+    a, b = correct(whole, x0, f, settings), correct(half, x0, f, settings)
+    assert a.converged and b.converged
+    assert np.max(np.abs(a.x - b.x)) <= 1e-6
+    la, lb = whole.linearise(a.x, f), half.linearise(b.x, f)
+    assert la.multipliers is not None and lb.multipliers is not None
+    top_a = np.sort(np.abs(la.multipliers))[::-1][:8]
+    top_b = np.sort(np.abs(lb.multipliers))[::-1][:8]
+    assert np.max(np.abs(top_a - top_b)) <= 1e-3
+    n = half.dimension
+    base = half.residual(b.x, f)
+    fd = np.empty((n, n))
+    eps = 1e-5
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = eps
+        fd[:, j] = (half.residual(b.x + e, f) - base) / eps
+    assert np.max(np.abs(fd - lb.jacobian)) <= 1e-3 * np.max(np.abs(lb.jacobian))
+    d = 1e-4 * f
+    fd_f = (half.residual(b.x, f + d) - half.residual(b.x, f - d)) / (2 * d)
+    assert np.max(np.abs(fd_f - lb.parameter_derivative)) <= 1e-3 * np.max(np.abs(fd_f))
+    oa, ob = whole.orbit(a.x, f), half.orbit(b.x, f)
+    np.testing.assert_allclose(ob.time, oa.time, rtol=1e-12)
+    assert np.max(np.abs(ob.outputs - oa.outputs)) <= 1e-5 * np.max(np.abs(oa.outputs))
+    assert np.max(np.abs(ob.final_state - oa.final_state) / whole.system.scale) <= 1e-5
+    assert half.whole().half is False and half.period_doubled().half is False

@@ -116,6 +116,15 @@ class ContinuationSweepSettings:
         )
     )
     special_starts: bool = True
+    #: Continue the orbits that are symmetric over half a period, y(t + T/2) = -y(t), of a
+    #: system odd under that shift (:attr:`~enginemount.solvers.shooting.ForcedSystem.half_period_odd`:
+    #: a road sine) by the half-period map, at half the cost of every period map, monodromy and
+    #: sampled orbit (docs/periodic-orbits.md, "Half-period symmetry").
+    half_period: bool = True
+    #: The largest max |y(t + T/2) + y(t)| (scaled states) of a start orbit taken for symmetric:
+    #: a hundred times the Newton tolerance (a symmetric orbit shows 4e-6 to 4e-5 on the
+    #: default vehicle, an asymmetric one the size of its asymmetry).
+    symmetric_orbit: float = 1e-3
     #: Largest distance of a row's sampled orbit from the orbit (max norm of the scaled states,
     #: estimated by its Newton step): the continuation's own tolerance, so that rows are orbits
     #: as accurate as its points (1e-4 let small first harmonics differ from time marching by
@@ -397,6 +406,9 @@ class ContinuationMethod:
         """The period-2 branch born at each period doubling of ``curve``, continued across
         the interval (one level: a doubling on it is reported, not followed)."""
         out = []
+        if isinstance(curve.problem, ShootingProblem) and curve.problem.half:
+            # a doubling of the whole period's map: its eigenvector and period-2 orbit by that map
+            curve = replace(curve, problem=curve.problem.whole())
         for event in curve.events_of("period-doubling"):
             doubled = cont.switch_period_doubling(curve, event, low, high, s)
             for failure in doubled.events_of("failure"):
@@ -425,6 +437,15 @@ class ContinuationMethod:
         if not result.converged:
             notes.append(f"no start orbit from {label}: {result.message}")
             return None
+        if self.settings.half_period and ShootingProblem.can_halve(own.system, own.multiple):
+            # a symmetric orbit, y(t + T/2) = -y(t), is continued by the half-period map
+            try:
+                states = own.orbit(result.x, value).states / own.system.scale
+            except SolverFailure:
+                return result.x, own
+            half = states.shape[0] // 2
+            if float(np.max(np.abs(states[half:] + states[:half]))) <= self.settings.symmetric_orbit:
+                own = own.halved()
         return result.x, own
 
     def start_periods(self, system: ForcedSystem, value: float) -> int:
@@ -636,10 +657,10 @@ def _marched(
 
     Where the curve is a graph over the parameter this costs no monodromy at most values: on
     the default vehicle's 200-point hydraulic sweep 62 monodromies, 45 other period maps and 732
-    sampled orbits (`benchmarks/periodic_work.py`), against 164 monodromies, 588 maps and 502
-    sampled orbits (before the integrator's predictive step control) by arclength
-    continuation and corrected rows (docs/periodic-orbits.md, "The continuation method of the
-    sweeps", Marching)."""
+    sampled orbits by the whole period's map (`benchmarks/periodic_work.py`, before the
+    half-period map), against 164 monodromies, 588 maps and 502 sampled orbits (before the
+    integrator's predictive step control) by arclength continuation and corrected rows
+    (docs/periodic-orbits.md, "The continuation method of the sweeps", Marching)."""
     settings = landing.settings
     up = end > begin
     inside = [v for v in landing.values if (begin < v < end if up else end < v < begin)]

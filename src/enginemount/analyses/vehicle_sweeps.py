@@ -25,7 +25,7 @@ from enginemount.errors import InputError
 from enginemount.model import linear
 from enginemount.model import vehicle as vm
 from enginemount.solvers.periodic import PeriodicResponse, SteadyStateSettings
-from enginemount.solvers.shooting import ForcedSystem, conserved_quantities
+from enginemount.solvers.shooting import ForcedSystem, conserved_quantities, half_period_odd
 
 ROAD_HARMONICS = (1, 2, 3)
 ENGINE_ORDERS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0)
@@ -156,15 +156,17 @@ class VehicleSweep(ABC):
 
     def forced_system(self, points: Sequence[Key]) -> ForcedSystem:
         """The system of one mount type's points, its parameter the swept value; the state
-        scales are those of the highest value, and the conserved quantities (a hydraulic
-        mount's fluid volume) are found from the linear model."""
+        scales are those of the highest value, the conserved quantities (a hydraulic mount's
+        fluid volume) are found from the linear model, and the half-period symmetry (a road
+        sine; not the crank train's orders) from the equations at the highest value."""
         kind = str(points[0][0])
         top = max(self.sweep_value(p) for p in points)
         probe = self.steady_state_run((kind, top))
         invariants = conserved_quantities(vm.rhs, probe.parameters, self.linear_model((kind, top)).a, probe.scale)
+        odd = half_period_odd(vm.rhs, vm.output, probe.parameters, probe.period, probe.scale, probe.n_outputs)
         return ForcedSystem(
             vm.rhs, vm.jac, vm.output, _Packer(self, kind), _Period(self, kind), probe.scale, vm.N_DOF,
-            probe.n_outputs, invariants,
+            probe.n_outputs, invariants, half_period_odd=odd,
         )  # fmt: skip
 
     def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:

@@ -70,6 +70,7 @@ class ReferenceSystem:
     n_outputs: int
     invariants: np.ndarray | None = None  # conserved linear combinations (rows, y-coordinates)
     invariant_values: np.ndarray | None = None
+    half_period_odd: bool = False  # f(-y, t + T/2) = -f(y, t) (shooting's ForcedSystem)
 
 
 Packing = tuple[Callable[[float], np.ndarray], Callable[[float], float]]

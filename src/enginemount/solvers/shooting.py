@@ -201,6 +201,12 @@ class ForcedSystem:
         state) and reports the other multipliers.
     invariant_values
         The values to hold (length k), or None for zeros.
+    half_period_odd
+        Whether the system is odd under a shift of half a forcing period, f(-y, t + T/2) =
+        -f(y, t), and its outputs with it (:func:`half_period_odd`): a road sine at every
+        wheel on a vehicle without preload. Its symmetric orbits, y(t + T/2) = -y(t), are then
+        fixed points of the map over half a period followed by y -> -y, at half the cost
+        (:class:`ShootingProblem` with ``half``).
     """
 
     rhs: Callable[..., Any]
@@ -213,6 +219,37 @@ class ForcedSystem:
     n_outputs: int
     invariants: np.ndarray | None = None
     invariant_values: np.ndarray | None = None
+    half_period_odd: bool = False
+
+
+def half_period_odd(
+    rhs: Callable[..., Any], output: Callable[..., Any], p: np.ndarray, period: float, scale: np.ndarray,
+    n_outputs: int, samples: int = 16,
+) -> bool:  # fmt: skip
+    """Whether f(-y, t + T/2) = -f(y, t) and output(-y, t + T/2) = -output(y, t) to round-off
+    (1e-12 of their size) at ``samples`` random states of the size of ``scale`` and random times:
+    the symmetry of :attr:`ForcedSystem.half_period_odd`, found from the equations themselves
+    like :func:`conserved_quantities`."""
+    s = np.asarray(scale, dtype=float)
+    n = s.shape[0]
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    rng = np.random.default_rng(1)
+    a, b = np.empty(n), np.empty(n)
+    oa, ob = np.empty(n_outputs), np.empty(n_outputs)
+    for _ in range(samples):
+        y = np.ascontiguousarray(rng.normal(size=n) * s)
+        t = float(rng.uniform(0.0, period))
+        rhs(t, y, p, a)
+        rhs(t + 0.5 * period, np.ascontiguousarray(-y), p, b)
+        output(t, y, p, oa)
+        output(t + 0.5 * period, np.ascontiguousarray(-y), p, ob)
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(oa))):
+            return False
+        if float(np.max(np.abs((a + b) / s))) > 1e-12 * max(float(np.max(np.abs(a / s))), 1e-300):
+            return False
+        if n_outputs and float(np.max(np.abs(oa + ob))) > 1e-12 * max(float(np.max(np.abs(oa))), 1e-300):
+            return False
+    return True
 
 
 def conserved_quantities(
@@ -264,11 +301,19 @@ class ShootingProblem:
     ``multiple`` forcing periods. Counters of period maps and their compiled time are kept
     (``maps``, ``monodromies``, ``steps``, ``seconds``, ``monodromy_seconds``) for the
     benchmarks.
+
+    ``half`` (a system that is :attr:`~ForcedSystem.half_period_odd`, ``multiple`` 1, the
+    conserved quantities held at zero): P is the map over half a period followed by y -> -y,
+    whose fixed points are the orbits with y(t + T/2) = -y(t). Its Jacobian is -Phi_h, Phi_h
+    the monodromy over the half period, and the orbit's Floquet multipliers (over the whole
+    period, (-Phi_h)^2) the squares of its eigenvalues; a sampled orbit is the half period's
+    samples followed by their negatives (docs/periodic-orbits.md, "Half-period symmetry").
     """
 
     system: ForcedSystem
     multiple: int = 1
     settings: ShootingSettings = field(default_factory=ShootingSettings)
+    half: bool = False
     maps: int = 0
     monodromies: int = 0
     steps: int = 0
@@ -280,6 +325,8 @@ class ShootingProblem:
     _targets: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        if self.half and not self.can_halve(self.system, self.multiple):
+            raise ValueError("a half-period map needs a half-period-odd system, one period and conserved values 0")
         n = self.dimension = int(self.system.scale.shape[0])
         g = self.system.invariants
         if g is None or g.shape[0] == 0:
@@ -301,8 +348,27 @@ class ShootingProblem:
             return r
         return np.concatenate([self._basis.T @ r, self._constraints @ x - self._targets])
 
+    @staticmethod
+    def can_halve(system: ForcedSystem, multiple: int = 1) -> bool:
+        """Whether ``half`` may be set for ``system`` over ``multiple`` periods."""
+        values = system.invariant_values
+        held_at_zero = values is None or not np.any(np.asarray(values) != 0.0)
+        return bool(getattr(system, "half_period_odd", False)) and multiple == 1 and held_at_zero
+
+    def halved(self) -> ShootingProblem:
+        """The same problem by the half-period map (``half``; :meth:`can_halve` must hold)."""
+        return ShootingProblem(self.system, 1, self.settings, half=True)
+
+    def whole(self) -> ShootingProblem:
+        """The same problem by the map over its whole ``multiple`` periods."""
+        return ShootingProblem(self.system, self.multiple, self.settings) if self.half else self
+
     def _duration(self, parameter: float) -> float:
-        return self.multiple * self.system.period(parameter)
+        return (0.5 if self.half else self.multiple) * self.system.period(parameter)
+
+    def _image(self, end: np.ndarray) -> np.ndarray:
+        """The map's value from the integration's end state: -end over a half period."""
+        return -end if self.half else end
 
     def _h_max(self, parameter: float) -> float:
         """The largest step of the period map and of the sampled orbit (so that both take the
@@ -348,15 +414,16 @@ class ShootingProblem:
     def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
         """R(x, lambda) = P(x) - x in scaled variables."""
         end, _ = self._run(x, parameter, monodromy=False)
-        return self._project(end - x, x)
+        return self._project(self._image(end) - x, x)
 
     def residual_full(self, x: np.ndarray, parameter: float) -> np.ndarray:
         """P(x) - x without the conserved quantities' projection (the map's step itself)."""
         end, _ = self._run(x, parameter, monodromy=False)
-        return end - x
+        return self._image(end) - x
 
     def linearise(self, x: np.ndarray, parameter: float) -> Linearisation:
-        """dR/dx = Phi - I, dR/dlambda, and the Floquet multipliers (eigenvalues of Phi)."""
+        """dR/dx = Phi - I, dR/dlambda, and the Floquet multipliers (eigenvalues of Phi; with
+        ``half``, Phi = -Phi_h and the multipliers their squares, those of the whole period)."""
         end, sensitivity = self._run(x, parameter, monodromy=True)
         n = self.dimension
         phi = sensitivity[:, :n]
@@ -368,20 +435,24 @@ class ShootingProblem:
             y = np.ascontiguousarray(end * system.scale, dtype=np.float64)
             rate = np.empty(n)
             system.rhs(self._duration(parameter), y, np.ascontiguousarray(system.pack(parameter)), rate)
-            derivative += rate / system.scale * (self.multiple * period_rate)
+            derivative += rate / system.scale * (self._duration(parameter) / system.period(parameter) * period_rate)
+        if self.half:
+            phi, derivative = -phi, -derivative
+        power = 2 if self.half else 1
         basis, constraints = self._basis, self._constraints
         if constraints.shape[0] == 0:
             multipliers, vectors = np.linalg.eig(phi)
-            return Linearisation(phi - np.eye(n), derivative, multipliers, vectors)
+            return Linearisation(phi - np.eye(n), derivative, multipliers**power, vectors)
         # Phi maps the tangent space of the conserved quantities' level set onto itself:
         # its multipliers there are the orbit's, less the trivial ones of the conserved ones.
         multipliers, w = np.linalg.eig(basis.T @ phi @ basis)
+        multipliers = multipliers**power
         jacobian = np.vstack([basis.T @ (phi - np.eye(n)), constraints])
         return Linearisation(jacobian, np.concatenate([basis.T @ derivative, np.zeros(len(constraints))]),
                              multipliers, basis @ w)  # fmt: skip
 
     def period_doubled(self) -> ShootingProblem:  # the protocol's ContinuationProblem
-        """The same system over twice the period."""
+        """The same system over twice the period (by the whole period's map)."""
         return ShootingProblem(self.system, 2 * self.multiple, self.settings)
 
     def sampled(self, x: np.ndarray, parameter: float) -> tuple[PeriodicResponse, np.ndarray]:
@@ -403,14 +474,22 @@ class ShootingProblem:
         stats = np.zeros(rb.N_STATS)
         y0 = np.ascontiguousarray(x * system.scale, dtype=np.float64)
         duration = self._duration(parameter)
+        # over half a period (``half``), its samples; the other half's are their negatives
+        integrated = rows // 2 if self.half else rows
         status = sample_orbit(
             system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0, 0.0,
             duration, np.ascontiguousarray(system.scale, dtype=np.float64), settings.rtol, settings.atol,
-            self._h_max(parameter), settings.max_steps, system.n_kinematic, states, outputs, y_end, stats,
+            self._h_max(parameter), settings.max_steps, system.n_kinematic, states[:integrated],
+            outputs[:integrated], y_end, stats,
         )  # fmt: skip
+        if self.half:
+            states[integrated:] = -states[:integrated]
+            outputs[integrated:] = -outputs[:integrated]
+            y_end = self._image(y_end)
         change = float(np.max(np.abs(y_end / system.scale - x))) if status == rb.SUCCESS else math.inf
+        length = self.system.period(parameter) * self.multiple
         return PeriodicResponse(
-            time=np.arange(rows) * (duration / rows), outputs=outputs, states=states, final_state=y_end,
+            time=np.arange(rows) * (length / rows), outputs=outputs, states=states, final_state=y_end,
             periods=self.multiple, period_multiple=self.multiple, window_periods=self.multiple,
             converged=status == rb.SUCCESS, change=change, estimate=change, status=int(status),
             steps=int(stats[rb.STAT_STEPS]), rejected=int(stats[rb.STAT_REJECTED]), rhs_calls=int(stats[rb.STAT_RHS]),
