@@ -119,7 +119,8 @@ class ContinuationSweepSettings:
     #: Continue the orbits that are symmetric over half a period, y(t + T/2) = -y(t), of a
     #: system odd under that shift (:attr:`~enginemount.solvers.shooting.ForcedSystem.half_period_odd`:
     #: a road sine) by the half-period map, at half the cost of every period map, monodromy and
-    #: sampled orbit (docs/periodic-orbits.md, "Half-period symmetry").
+    #: sampled orbit (docs/periodic-orbits.md, "The continuation method of the sweeps",
+    #: Half-period symmetry).
     half_period: bool = True
     #: The largest max |y(t + T/2) + y(t)| (scaled states) of a start orbit taken for symmetric:
     #: a hundred times the Newton tolerance (a symmetric orbit shows 4e-6 to 4e-5 on the
@@ -422,7 +423,8 @@ class ContinuationMethod:
         s: cont.ContinuationSettings, notes: list[str], label: str, periods: int | None = None,
     ) -> tuple[np.ndarray, ShootingProblem] | None:  # fmt: skip
         """The orbit time marching reaches from ``state``, polished by Newton, and its shooting
-        problem (over q forcing periods for a response of period q T); None if none."""
+        problem (over q forcing periods for a response of period q T; by the half-period map
+        where the system and the orbit are symmetric, ``half_period``); None if none."""
         point = _at(point, value)
         periods = periods if periods is not None else self.start_periods(shooting.system, value)
         response = problem.start_run(point, state, periods)

@@ -307,7 +307,8 @@ class ShootingProblem:
     whose fixed points are the orbits with y(t + T/2) = -y(t). Its Jacobian is -Phi_h, Phi_h
     the monodromy over the half period, and the orbit's Floquet multipliers (over the whole
     period, (-Phi_h)^2) the squares of its eigenvalues; a sampled orbit is the half period's
-    samples followed by their negatives (docs/periodic-orbits.md, "Half-period symmetry").
+    samples followed by their negatives (docs/periodic-orbits.md, "The continuation method of
+    the sweeps", Half-period symmetry).
     """
 
     system: ForcedSystem
