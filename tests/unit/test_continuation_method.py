@@ -201,14 +201,19 @@ def test_the_segments_give_the_orbits_of_one_continuation() -> None:
     whole = list(ContinuationMethod(settings=replace(settings, split_points=10**6)).solve(source, points))
     halves = list(ContinuationMethod(settings=replace(settings, split_points=2), workers=2).solve(source, points))
     assert max(len(r.orbits) for r in whole) == 3
-    for a, b in zip(whole, halves, strict=True):
+    _assert_same_orbits(whole, halves, 1e-6)
+
+
+def _assert_same_orbits(first: Sequence[PointRecord], second: Sequence[PointRecord], rel: float) -> None:
+    """Point by point, the same orbits: first-harmonic amplitudes to ``rel``, and stability."""
+    for a, b in zip(first, second, strict=True):
         assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
 
         def key(o: object) -> float:
             return float(abs(o.harmonics[0, 0]))  # type: ignore[attr-defined]
 
         for oa, ob in zip(sorted(a.orbits, key=key), sorted(b.orbits, key=key), strict=True):
-            assert key(oa) == pytest.approx(key(ob), rel=1e-6)
+            assert key(oa) == pytest.approx(key(ob), rel=rel)
             assert oa.stable == ob.stable
 
 
@@ -533,15 +538,7 @@ def test_symmetric_orbits_are_continued_by_the_half_period_map_through_the_folds
     halved = list(ContinuationMethod(settings=settings).solve(OddHardening(), points))
     whole = list(ContinuationMethod(settings=settings).solve(Hardening(), points))
     assert max(len(r.orbits) for r in halved) == 3
-    for a, b in zip(halved, whole, strict=True):
-        assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
-
-        def key(o: object) -> float:
-            return float(abs(o.harmonics[0, 0]))  # type: ignore[attr-defined]
-
-        for oa, ob in zip(sorted(a.orbits, key=key), sorted(b.orbits, key=key), strict=True):
-            assert key(oa) == pytest.approx(key(ob), rel=1e-6)
-            assert oa.stable == ob.stable
+    _assert_same_orbits(halved, whole, 1e-6)
     off = replace(settings, half_period=False)
     pieces, _, _ = ContinuationMethod(settings=off).branches(OddHardening(), points)
     assert not any(p.branch.problem.half for p in pieces if isinstance(p.branch.problem, ShootingProblem))
