@@ -354,7 +354,7 @@ class ShootingProblem:
         """Whether ``half`` may be set for ``system`` over ``multiple`` periods."""
         values = system.invariant_values
         held_at_zero = values is None or not np.any(np.asarray(values) != 0.0)
-        return bool(getattr(system, "half_period_odd", False)) and multiple == 1 and held_at_zero
+        return system.half_period_odd and multiple == 1 and held_at_zero
 
     def halved(self) -> ShootingProblem:
         """The same problem by the half-period map (``half``; :meth:`can_halve` must hold)."""
@@ -362,10 +362,15 @@ class ShootingProblem:
 
     def whole(self) -> ShootingProblem:
         """The same problem by the map over its whole ``multiple`` periods."""
-        return ShootingProblem(self.system, self.multiple, self.settings) if self.half else self
+        return ShootingProblem(self.system, self.multiple, self.settings)
+
+    @property
+    def _periods(self) -> float:
+        """The forcing periods the map integrates: a half with ``half``, else ``multiple``."""
+        return 0.5 if self.half else self.multiple
 
     def _duration(self, parameter: float) -> float:
-        return (0.5 if self.half else self.multiple) * self.system.period(parameter)
+        return self._periods * self.system.period(parameter)
 
     def _image(self, end: np.ndarray) -> np.ndarray:
         """The map's value from the integration's end state: -end over a half period."""
@@ -436,7 +441,7 @@ class ShootingProblem:
             y = np.ascontiguousarray(end * system.scale, dtype=np.float64)
             rate = np.empty(n)
             system.rhs(self._duration(parameter), y, np.ascontiguousarray(system.pack(parameter)), rate)
-            derivative += rate / system.scale * (self._duration(parameter) / system.period(parameter) * period_rate)
+            derivative += rate / system.scale * (self._periods * period_rate)
         if self.half:
             phi, derivative = -phi, -derivative
         power = 2 if self.half else 1
