@@ -49,7 +49,7 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
     """The counts of one sweep of one mount type by ``method``, on one thread (and by band of
     the forcing frequency between ``edges``, under ``"bands"``)."""
     counts: Counter[str] = Counter()
-    banded: list[Counter[str]] = [Counter() for _ in range(len(edges or [1, 1]) - 1)]
+    banded: list[Counter[str]] = [Counter() for _ in (edges or [])[1:]]
     seconds: Counter[str] = Counter()  # wall time inside each kind of integration
     problem = shooting.ShootingProblem
     run, orbit, march = problem._run, problem.orbit, methods.SteadyStateRun.run
