@@ -27,9 +27,9 @@ from enginemount.solvers.rosenbrock import JAC_SIGNATURE, OUTPUT_SIGNATURE, RHS_
 (
     H_N_AXIAL, H_MK, H_GROUPS, H_MOUNT_AXIAL, H_ROAD_GZ, H_ROAD_GV, H_ROAD_TABLE, H_ROAD_MODE,
     H_ENGINE_GAIN, H_ENGINE_ON, H_OMEGA, H_CRANK, H_N_STATES, H_N_MOUNTS, H_OUT_MOUNTS, H_ROAD_SINE,
-    H_MOUNT_GAIN, H_STATE_MOUNTS,
-) = range(18)  # fmt: skip
-HEADER = 18
+    H_MOUNT_GAIN, H_STATE_MOUNTS, H_JAC_CONSTANT,
+) = range(19)  # fmt: skip
+HEADER = 19
 #: Per block of state mounts of one type: code, count, first state, parameter offset, first mount.
 GROUP_STRIDE = 5
 #: Per state mount: code, first state, parameter offset, stride, number of states.
@@ -136,7 +136,13 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
         index = float(state_mounts.index(m)) if m.has_states else -1.0
         out_blocks.append(np.concatenate([m.local_kinematics.ravel(), k, c, m.axes.ravel(), [index]]))
     add(H_OUT_MOUNTS, np.concatenate(out_blocks))
-    return np.concatenate([header, *blocks])
+    packed = np.concatenate([header, *blocks])
+    # the Jacobian's part that no state changes, computed once here and copied by jac
+    n = model.index.n_states
+    constant = np.zeros((n, n))
+    _constant_jacobian(packed, constant)
+    packed[H_JAC_CONSTANT] = packed.size
+    return np.concatenate([packed, constant.ravel()])
 
 
 def _tire_gains(model: VehicleModel, minv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -288,9 +294,13 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         dydt[N_DOF + i] = acc[i]
 
 
-@njit(JAC_SIGNATURE, cache=True)
-def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
-    """Analytic Jacobian of :func:`rhs` (inputs do not depend on the state)."""
+@njit(cache=True)
+def _constant_jacobian(p: np.ndarray, jacobian: np.ndarray) -> None:
+    """The part of :func:`jac` that does not depend on the state or the time, into ``jacobian``
+    (n x n, overwritten): the kinematic rows, the linear elements' -M^-1 [K, C], and each state
+    mount's dependence on its compression X_e = -a.q and rate V_e = -a.v (dF/dX_e and dF/dV_e
+    through the accelerations, and the internal states' rates through d_dx, d_dv), which
+    :meth:`MountType.input_gradient` gives as constants. :func:`pack` stores it."""
     n = jacobian.shape[0]
     for i in range(n):
         for j in range(n):
@@ -303,7 +313,6 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
     axial = _entry(p, H_MOUNT_AXIAL)
     gain = _entry(p, H_MOUNT_GAIN)
     table = _entry(p, H_STATE_MOUNTS)
-    grad = np.empty(MAX_STATES)
     d_dx = np.empty(MAX_STATES)
     d_dv = np.empty(MAX_STATES)
     for m in range(_entry(p, H_N_AXIAL)):
@@ -313,23 +322,48 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
         o = _entry(p, row + 2)
         stride = _entry(p, row + 3)
         count = _entry(p, row + 4)
-        mount_types.jacobian(code, y, s, p, o, stride, jacobian)
-        mount_types.force_gradient(code, y, s, p, o, stride, grad)
         df_dx, df_dv = mount_types.input_gradient(code, p, o, stride, d_dx, d_dv)
         for i in range(N_DOF):
             ma = p[gain + N_DOF * m + i]
             for j in range(N_DOF):
-                # F depends on X_e = -a.q and on V_e = -a.v
                 a = p[axial + N_DOF * m + j]
                 jacobian[N_DOF + i, j] -= ma * df_dx * a
                 jacobian[N_DOF + i, N_DOF + j] -= ma * df_dv * a
-            for k in range(count):
-                jacobian[N_DOF + i, s + k] += ma * grad[k]
         for k in range(count):
             for j in range(N_DOF):
                 a = p[axial + N_DOF * m + j]
                 jacobian[s + k, j] -= d_dx[k] * a
                 jacobian[s + k, N_DOF + j] -= d_dv[k] * a
+
+
+@njit(JAC_SIGNATURE, cache=True)
+def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
+    """Analytic Jacobian of :func:`rhs` (inputs do not depend on the state): the constant part
+    :func:`pack` stored (:func:`_constant_jacobian`), plus each state mount's internal block
+    and its force's gradient in its internal states, the only entries that change with the
+    state (the integrator evaluates this at every step, and a monodromy at every stage)."""
+    n = jacobian.shape[0]
+    constant = _entry(p, H_JAC_CONSTANT)
+    for i in range(n):
+        row = constant + n * i
+        for j in range(n):
+            jacobian[i, j] = p[row + j]
+    gain = _entry(p, H_MOUNT_GAIN)
+    table = _entry(p, H_STATE_MOUNTS)
+    grad = np.empty(MAX_STATES)
+    for m in range(_entry(p, H_N_AXIAL)):
+        row = table + STATE_MOUNT_STRIDE * m
+        code = _entry(p, row)
+        s = _entry(p, row + 1)
+        o = _entry(p, row + 2)
+        stride = _entry(p, row + 3)
+        count = _entry(p, row + 4)
+        mount_types.jacobian(code, y, s, p, o, stride, jacobian)
+        mount_types.force_gradient(code, y, s, p, o, stride, grad)
+        for i in range(N_DOF):
+            ma = p[gain + N_DOF * m + i]
+            for k in range(count):
+                jacobian[N_DOF + i, s + k] += ma * grad[k]
 
 
 @njit(OUTPUT_SIGNATURE, cache=True)

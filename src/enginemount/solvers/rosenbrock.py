@@ -148,7 +148,11 @@ def lu_factor(a: np.ndarray, piv: np.ndarray) -> bool:
 
 @njit(cache=True)
 def lu_solve(a: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
-    """Solve with the factors of :func:`lu_factor`, overwriting ``b``."""
+    """Solve with the factors of :func:`lu_factor`, overwriting ``b``.
+
+    Each row's dot product is summed in four interleaved partial sums, so that the additions
+    do not wait on one another (a single running sum made the substitutions latency-bound:
+    docs/performance.md, "Cost of one integrator step")."""
     n = a.shape[0]
     for k in range(n):
         p = piv[k]
@@ -157,15 +161,28 @@ def lu_solve(a: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
             b[k] = b[p]
             b[p] = tmp
     for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= a[i, j] * b[j]
-        b[i] = s
+        b[i] = _row_sum(a, i, 0, i, b, b[i])
     for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= a[i, j] * b[j]
-        b[i] = s / a[i, i]
+        b[i] = _row_sum(a, i, i + 1, n, b, b[i]) / a[i, i]
+
+
+@njit(cache=True, inline="always")
+def _row_sum(a: np.ndarray, i: int, start: int, stop: int, b: np.ndarray, s: float) -> float:
+    """s - sum of a[i, j] b[j] over start <= j < stop, in four partial sums."""
+    s1 = 0.0
+    s2 = 0.0
+    s3 = 0.0
+    j = start
+    while j + 4 <= stop:
+        s -= a[i, j] * b[j]
+        s1 -= a[i, j + 1] * b[j + 1]
+        s2 -= a[i, j + 2] * b[j + 2]
+        s3 -= a[i, j + 3] * b[j + 3]
+        j += 4
+    while j < stop:
+        s -= a[i, j] * b[j]
+        j += 1
+    return (s + s1) + (s2 + s3)
 
 
 @njit(cache=True)
@@ -230,10 +247,13 @@ def _solve(
     n = jy.shape[0]
     k = n_kin
     m = n - k
+    hb = tmp[m:]  # h gamma b_j of the kinematic rows (tmp has n entries)
+    for j in range(k):
+        hb[j] = h_gamma * b[j]
     for r in range(k, n):
         acc = b[r]
         for j in range(k):
-            acc += jy[r, j] * h_gamma * b[j]  # - G[r, j] h gamma b_j with G[r, j] = -J[r, j]
+            acc += jy[r, j] * hb[j]  # - G[r, j] h gamma b_j with G[r, j] = -J[r, j]
         tmp[r - k] = acc
     lu_solve(matrix, piv, tmp[:m])
     for i in range(k):
