@@ -294,6 +294,14 @@ def rhs(t: float, y: np.ndarray, p: np.ndarray, dydt: np.ndarray) -> None:
         dydt[N_DOF + i] = acc[i]
 
 
+@njit(cache=True, inline="always")
+def _state_mount(p: np.ndarray, m: int) -> tuple[int, int, int, int, int]:
+    """State mount m's entry in the state-mount table: its type's code, its first state, its
+    parameters' offset and stride, and its number of states."""
+    row = _entry(p, H_STATE_MOUNTS) + STATE_MOUNT_STRIDE * m
+    return _entry(p, row), _entry(p, row + 1), _entry(p, row + 2), _entry(p, row + 3), _entry(p, row + 4)
+
+
 @njit(cache=True)
 def _constant_jacobian(p: np.ndarray, jacobian: np.ndarray) -> None:
     """The part of :func:`jac` that does not depend on the state or the time, into ``jacobian``
@@ -312,16 +320,10 @@ def _constant_jacobian(p: np.ndarray, jacobian: np.ndarray) -> None:
             jacobian[N_DOF + i, j] = p[mk + N_DOF * j + i]
     axial = _entry(p, H_MOUNT_AXIAL)
     gain = _entry(p, H_MOUNT_GAIN)
-    table = _entry(p, H_STATE_MOUNTS)
     d_dx = np.empty(MAX_STATES)
     d_dv = np.empty(MAX_STATES)
     for m in range(_entry(p, H_N_AXIAL)):
-        row = table + STATE_MOUNT_STRIDE * m
-        code = _entry(p, row)
-        s = _entry(p, row + 1)
-        o = _entry(p, row + 2)
-        stride = _entry(p, row + 3)
-        count = _entry(p, row + 4)
+        code, s, o, stride, count = _state_mount(p, m)
         df_dx, df_dv = mount_types.input_gradient(code, p, o, stride, d_dx, d_dv)
         for i in range(N_DOF):
             ma = p[gain + N_DOF * m + i]
@@ -349,15 +351,9 @@ def jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
         for j in range(n):
             jacobian[i, j] = p[row + j]
     gain = _entry(p, H_MOUNT_GAIN)
-    table = _entry(p, H_STATE_MOUNTS)
     grad = np.empty(MAX_STATES)
     for m in range(_entry(p, H_N_AXIAL)):
-        row = table + STATE_MOUNT_STRIDE * m
-        code = _entry(p, row)
-        s = _entry(p, row + 1)
-        o = _entry(p, row + 2)
-        stride = _entry(p, row + 3)
-        count = _entry(p, row + 4)
+        code, s, o, stride, count = _state_mount(p, m)
         mount_types.jacobian(code, y, s, p, o, stride, jacobian)
         mount_types.force_gradient(code, y, s, p, o, stride, grad)
         for i in range(N_DOF):
