@@ -371,17 +371,13 @@ def output(t: float, y: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
         out[i] = y[i]
     n_axial = _entry(p, H_N_AXIAL)
     n_mounts = _entry(p, H_N_MOUNTS)
-    table = _entry(p, H_STATE_MOUNTS)
     axial_out = N_DOF + 3 * n_mounts + 1
     displacement = stack_array(MAX_STATE_MOUNTS)
     velocity = stack_array(MAX_STATE_MOUNTS)
     _axial_motion(y, p, n_axial, displacement, velocity)
     for m in range(n_axial):
-        row = table + STATE_MOUNT_STRIDE * m
-        out[axial_out + m] = mount_types.force(
-            _entry(p, row), y, _entry(p, row + 1), p, _entry(p, row + 2), _entry(p, row + 3),
-            displacement[m], velocity[m],
-        )  # fmt: skip
+        code, s, o, stride, _ = _state_mount(p, m)
+        out[axial_out + m] = mount_types.force(code, y, s, p, o, stride, displacement[m], velocity[m])
     total = 0.0
     ob = _entry(p, H_OUT_MOUNTS)
     for m in range(n_mounts):
