@@ -17,6 +17,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import enginemount
@@ -189,3 +190,43 @@ def test_other_functions_keep_numba_locators(tmp_path: Path) -> None:
     locator = module.f._cache._impl.locator
     assert not isinstance(locator, compiled.PackageCacheLocator)
     assert locator.get_source_stamp() != compiled.package_stamp()
+
+
+def _dispatcher_arguments(signature: tuple) -> list:
+    """The argument types of a compiled signature that are numba dispatchers (a function passed
+    by its own type, not as a first-class function)."""
+    from numba.core import types
+
+    return [arg for arg in signature if isinstance(arg, types.Dispatcher)]
+
+
+def test_kernels_taking_the_systems_functions_are_cached_across_processes() -> None:
+    """Every package kernel that takes the system's functions takes them as first-class functions
+    (``rosenbrock.RhsType``), never typed by the dispatcher itself: a signature with a dispatcher
+    type cannot be found again by another process, so such a kernel was compiled afresh in
+    every process (the continuation route's period map and sampled orbit, and the affine orbit's
+    samples: about 40 s of compiling before each `sweep road --method continuation`). Runs the
+    shooting route (period map, monodromy, sampled orbit) and the affine orbit on the Duffing
+    oscillator, then looks at every cached dispatcher of the package."""
+    from enginemount.solvers import affine
+    from enginemount.solvers import reference_systems as rs
+    from enginemount.solvers.shooting import ShootingProblem, ShootingSettings
+
+    system = rs.duffing_oscillator(0.05, 1.0, 0.0, 0.3)
+    problem = ShootingProblem(system, settings=ShootingSettings(rtol=1e-6, atol=1e-6))
+    x0 = np.array([0.1, 0.0])
+    problem.residual_full(x0, 1.2)
+    problem.linearise(x0, 1.2)
+    problem.orbit(x0, 1.2)
+    p, period = system.pack(1.2), system.period(1.2)
+    a = affine.state_matrix(system.rhs, system.jac, p, system.scale, period)
+    assert a is not None
+    assert affine.periodic_orbit(system.rhs, system.output, a, p, period, system.n_outputs, 64) is not None
+    offenders = []
+    for module in _kernel_modules():
+        for name, value in vars(importlib.import_module(module)).items():
+            if hasattr(value, "_cache") and hasattr(value, "py_func"):
+                for signature in value.signatures:
+                    if _dispatcher_arguments(signature):
+                        offenders.append(f"{module}.{name}{signature}")
+    assert not offenders, offenders

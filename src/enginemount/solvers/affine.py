@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 from enginemount.solvers import rosenbrock as rb
@@ -92,7 +92,7 @@ class AffineOrbit:
     multipliers: np.ndarray
 
 
-@njit(cache=True, nogil=True)
+@njit(types.float64[:, ::1](rb.RhsType, types.float64[::1], types.float64[::1], types.int64), cache=True, nogil=True)
 def _forcing(rhs: rb.RhsFunction, p: np.ndarray, times: np.ndarray, n: int) -> np.ndarray:
     """b(t) = f(t, 0) at each of ``times`` (rows)."""
     zero = np.zeros(n)
@@ -102,7 +102,10 @@ def _forcing(rhs: rb.RhsFunction, p: np.ndarray, times: np.ndarray, n: int) -> n
     return forcing
 
 
-@njit(cache=True, nogil=True)
+@njit(
+    types.float64[:, ::1](rb.RhsType, types.float64[::1], types.float64[::1], types.float64[:, ::1], types.int64),
+    cache=True, nogil=True,
+)  # fmt: skip
 def _outputs(
     output: rb.RhsFunction, p: np.ndarray, times: np.ndarray, states: np.ndarray, n_outputs: int
 ) -> np.ndarray:

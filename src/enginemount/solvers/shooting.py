@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 from enginemount.errors import SolverFailure
@@ -36,8 +36,18 @@ from enginemount.solvers import rosenbrock as rb
 from enginemount.solvers.continuation import Linearisation
 from enginemount.solvers.periodic import PeriodicResponse
 
+#: ``period_map``'s types: the system's functions as first-class functions (as the time route's
+#: integrators take them), so that it is compiled once and loaded from the disk cache by every
+#: process; typed by each dispatcher instead, it was compiled afresh in each process.
+PERIOD_MAP_SIGNATURE = types.int64(
+    rb.RhsType, rb.JacType, types.float64[::1], types.float64[::1], types.float64[::1], types.float64,
+    types.float64[::1], types.float64, types.float64, types.float64[::1], types.float64, types.float64,
+    types.float64, types.int64, types.int64, types.boolean, types.float64[::1], types.float64[:, ::1],
+    types.float64[::1],
+)  # fmt: skip
 
-@njit(cache=True, nogil=True)
+
+@njit(PERIOD_MAP_SIGNATURE, cache=True, nogil=True)
 def period_map(
     rhs: rb.RhsFunction,
     jac: rb.JacFunction,
@@ -91,7 +101,15 @@ def period_map(
     return status
 
 
-@njit(cache=True, nogil=True)
+#: ``sample_orbit``'s types (first-class functions, as for :data:`PERIOD_MAP_SIGNATURE`).
+SAMPLE_ORBIT_SIGNATURE = types.int64(
+    rb.RhsType, rb.JacType, rb.RhsType, types.float64[::1], types.float64[::1], types.float64, types.float64,
+    types.float64[::1], types.float64, types.float64, types.float64, types.int64, types.int64,
+    types.float64[:, ::1], types.float64[:, ::1], types.float64[::1], types.float64[::1],
+)  # fmt: skip
+
+
+@njit(SAMPLE_ORBIT_SIGNATURE, cache=True, nogil=True)
 def sample_orbit(
     rhs: rb.RhsFunction,
     jac: rb.JacFunction,
