@@ -9,7 +9,7 @@ method gives a row per branch with an orbit at the point.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -190,51 +190,86 @@ def _stable_text(code: int) -> str:
     return {STABLE: "true", UNSTABLE: "false"}.get(int(code), "")
 
 
-def _rows_at(result: xr.Dataset, kind: str, selection: dict[str, Any], names: list[str]) -> list[dict[str, Any]]:
-    """The CSV cells (quantity, amplitude, unit, branch, stable) at one point: one row per
-    quantity per branch with an orbit there (the continuation method), else per quantity."""
-    out: list[dict[str, Any]] = []
-    if "orbit_branch" in result.dims:
-        point = {"mount_type": kind, **{k: v for k, v in selection.items() if k != "harmonic" and k != "order"}}
-        harmonic = {k: v for k, v in selection.items() if k in ("harmonic", "order")}
-        for b in result["orbit_branch"].values:
-            at = {**point, "orbit_branch": b}
-            if not bool(result["orbit_present"].sel(at)):
-                continue
-            stable = _stable_text(int(result["orbit_stable"].sel(at)))
-            amplitudes = result["orbit_amplitude"].sel({**at, **harmonic})
-            for name in names:
-                out.append({"quantity": name, "amplitude": float(amplitudes.sel(quantity=name)),
-                            "unit": result[name].attrs["units"], "branch": int(b), "stable": stable})  # fmt: skip
-        return out
-    point = {"mount_type": kind, **{k: v for k, v in selection.items() if k not in ("harmonic", "order")}}
-    branch = int(result["branch"].sel(point)) if "branch" in result else 0
-    stable = _stable_text(int(result["stable"].sel(point))) if "stable" in result else ""
-    for name in names:
-        out.append({"quantity": name, "amplitude": float(result[name].sel(mount_type=kind, **selection)),
-                    "unit": result[name].attrs["units"], "branch": branch, "stable": stable})  # fmt: skip
-    return out
+def _values(result: xr.Dataset, name: str, dims: tuple[str, ...]) -> np.ndarray:
+    """A variable's values with its dimensions in the order ``dims`` (all of its dimensions)."""
+    return np.asarray(result[name].transpose(*dims).values)
 
 
 def csv_rows(result: xr.Dataset) -> tuple[list[str], list[dict[str, Any]]]:
-    """Long-form CSV rows of the first harmonic (road) or of every order (engine)."""
+    """Long-form CSV rows of the first harmonic (road) or of every order (engine): one row per
+    point, harmonic and quantity, and with the continuation method's branches (``orbit_branch``)
+    one per branch with an orbit at the point, in that order. Each variable is read once into an
+    array (label lookups per cell took seconds on a 200-point sweep)."""
     mounts = result.attrs["mount_names"].split(",")
     names = [*vm.DOF_NAMES, "transmitted_force_z"]
     names += [f"force_{m}_{axis}" for m in mounts for axis in "xyz"]
-    rows: list[dict[str, Any]] = []
+    units = [str(result[name].attrs["units"]) for name in names]
     if result.attrs.get("sweep") == "engine":
-        columns = ["mount_type", "engine_speed_rpm", "order", "quantity", "amplitude", "unit", "branch", "stable"]
-        for kind in result["mount_type"].values:
-            for speed in result["engine_speed"].values:
-                for order in result["order"].values:
-                    head = {"mount_type": str(kind), "engine_speed_rpm": float(speed), "order": float(order)}
-                    for cells in _rows_at(result, str(kind), {"engine_speed": speed, "order": order}, names):
-                        rows.append(head | cells)
-        return columns, rows
-    columns = ["mount_type", "frequency_hz", "quantity", "amplitude", "unit", "branch", "stable"]
-    for kind in result["mount_type"].values:
-        for frequency in result["frequency"].values:
-            head = {"mount_type": str(kind), "frequency_hz": float(frequency)}
-            for cells in _rows_at(result, str(kind), {"frequency": frequency, "harmonic": 1.0}, names):
-                rows.append(head | cells)
+        x, x_column, h, h_column = "engine_speed", "engine_speed_rpm", "order", "order"
+        h_values = np.asarray(result["order"].values)
+    else:
+        x, x_column, h, h_column = "frequency", "frequency_hz", "harmonic", None
+        h_values = np.array([1.0])
+    columns = ["mount_type", x_column, *([h_column] if h_column else []), "quantity", "amplitude", "unit"]
+    columns += ["branch", "stable"]
+    kinds = [str(kind) for kind in result["mount_type"].values]
+    xs = np.asarray(result[x].values)
+    h_index = [int(np.flatnonzero(np.asarray(result[h].values) == value)[0]) for value in h_values]
+    if "orbit_branch" in result.dims:
+        cells = _branch_cells(result, x, h, names, units)
+    else:
+        cells = _point_cells(result, x, h, names, units)
+    rows: list[dict[str, Any]] = []
+    for i, kind in enumerate(kinds):
+        for j, value in enumerate(xs):
+            for k, order in zip(h_index, h_values, strict=True):
+                head: dict[str, Any] = {"mount_type": kind, x_column: float(value)}
+                if h_column:
+                    head[h_column] = float(order)
+                rows.extend(head | cell for cell in cells(i, j, k))
     return columns, rows
+
+
+Cells = Callable[[int, int, int], list[dict[str, Any]]]
+
+
+def _branch_cells(result: xr.Dataset, x: str, h: str, names: list[str], units: list[str]) -> Cells:
+    """The cells (quantity, amplitude, unit, branch, stable) at the point (mount type i, value
+    j, harmonic k) of the continuation method: one row per quantity per branch with an orbit there."""
+    branches = [int(b) for b in result["orbit_branch"].values]
+    present = _values(result, "orbit_present", ("mount_type", "orbit_branch", x))
+    stable = _values(result, "orbit_stable", ("mount_type", "orbit_branch", x))
+    amplitude = _values(result, "orbit_amplitude", ("mount_type", "orbit_branch", x, h, "quantity"))
+    quantities = [str(q) for q in result["quantity"].values]
+    q_index = [quantities.index(name) for name in names]
+
+    def cells(i: int, j: int, k: int) -> list[dict[str, Any]]:
+        out = []
+        for b, number in enumerate(branches):
+            if not bool(present[i, b, j]):
+                continue
+            text = _stable_text(int(stable[i, b, j]))
+            for name, unit, q in zip(names, units, q_index, strict=True):
+                out.append({"quantity": name, "amplitude": float(amplitude[i, b, j, k, q]), "unit": unit,
+                            "branch": number, "stable": text})  # fmt: skip
+        return out
+
+    return cells
+
+
+def _point_cells(result: xr.Dataset, x: str, h: str, names: list[str], units: list[str]) -> Cells:
+    """The cells at the point (i, j, k) of the other methods: one row per quantity, with the
+    point's ``branch`` and ``stable`` where the dataset has them."""
+    branch = _values(result, "branch", ("mount_type", x)) if "branch" in result else None
+    codes = _values(result, "stable", ("mount_type", x)) if "stable" in result else None
+    values = [_values(result, name, ("mount_type", x, h)) for name in names]
+
+    def cells(i: int, j: int, k: int) -> list[dict[str, Any]]:
+        number = int(branch[i, j]) if branch is not None else 0
+        text = _stable_text(int(codes[i, j])) if codes is not None else ""
+        return [
+            {"quantity": name, "amplitude": float(array[i, j, k]), "unit": unit, "branch": number, "stable": text}
+            for name, unit, array in zip(names, units, values, strict=True)
+        ]
+
+    return cells
