@@ -589,11 +589,17 @@ def advance_variational(
                         zs[i] = acc
                     _f_scaled(rhs, t + ALPHA[s] * h, zs, p, scale, ytmp, fs)
                     stats[STAT_RHS] += 1.0
+                # k_s = f_s + gamma_s h f_t + sum_j C_sj / h k_j, summed into f_s a stage j at a
+                # time (one division per stage, not per entry; the same sums in the same order)
+                gh = GAMMAS[s] * h
                 for i in range(n):
-                    acc = fs[i] + GAMMAS[s] * h * ft[i]
-                    for j in range(s):
-                        acc += C[s, j] / h * k[j, i]
-                    k[s, i] = acc
+                    fs[i] += gh * ft[i]
+                for j in range(s):
+                    c = C[s, j] / h
+                    for i in range(n):
+                        fs[i] += c * k[j, i]
+                for i in range(n):
+                    k[s, i] = fs[i]
                 _solve(jy, h_gamma, n_kin, matrix, piv, k[s], tmp)
             err = 0.0
             finite = True
