@@ -52,7 +52,7 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
     banded: list[Counter[str]] = [Counter() for _ in (edges or [])[1:]]
     seconds: Counter[str] = Counter()  # wall time inside each kind of integration
     problem = shooting.ShootingProblem
-    run, orbit, march = problem._run, problem.orbit, methods.SteadyStateRun.run
+    run, orbit, march = problem._run, problem._sampled, methods.SteadyStateRun.run
 
     def band(parameter: float) -> Counter[str] | None:
         if edges is None:
@@ -73,14 +73,14 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
 
     def counted_orbit(self: shooting.ShootingProblem, x: np.ndarray, parameter: float) -> Any:
         start = time.perf_counter()
-        response = orbit(self, x, parameter)
+        response, image = orbit(self, x, parameter)
         seconds["sampled"] += time.perf_counter() - start
         for c in (counts, band(parameter)):
             if c is not None:
                 c["sampled"] += 1
                 c["sampled_steps"] += response.steps
                 c["sampled_rejected"] += response.rejected
-        return response
+        return response, image
 
     def counted_march(self: Any, initial_state: np.ndarray | None = None, max_periods: int | None = None) -> Any:
         start = time.perf_counter()
@@ -94,7 +94,7 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
 
     vehicle = load_vehicle("paper").model
     problem._run = counted_run  # type: ignore[method-assign]
-    problem.orbit = counted_orbit  # type: ignore[method-assign]
+    problem._sampled = counted_orbit  # type: ignore[method-assign]
     methods.SteadyStateRun.run = counted_march  # type: ignore[method-assign]
     try:
         cpu, wall = time.process_time(), time.perf_counter()
@@ -102,7 +102,7 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
                             method=method, workers=1)  # fmt: skip
         cpu, wall = time.process_time() - cpu, time.perf_counter() - wall
     finally:
-        problem._run, problem.orbit = run, orbit  # type: ignore[method-assign]
+        problem._run, problem._sampled = run, orbit  # type: ignore[method-assign]
         methods.SteadyStateRun.run = march  # type: ignore[method-assign]
     record: dict[str, Any] = dict(counts)
     record["cpu_s"] = cpu

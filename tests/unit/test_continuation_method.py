@@ -14,7 +14,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 import pytest
 
-from enginemount.analyses.continuation_method import ContinuationMethod, ContinuationSweepSettings, _march_values
+from enginemount.analyses.continuation_method import (
+    ContinuationMethod,
+    ContinuationSweepSettings,
+    _better_section,
+    _march_values,
+)
 from enginemount.analyses.methods import SteadyStateRun
 from enginemount.analyses.points import Key, PointRecord
 from enginemount.solvers import continuation as ct
@@ -369,13 +374,13 @@ def test_a_march_lands_on_the_requested_values_and_its_rows_are_its_orbits(monke
     end = piece.branch.points[-1]
     assert end.multipliers is not None and end.stable and piece.stable
     sampled: list[float] = []
-    orbit = ShootingProblem.orbit
+    orbit = ShootingProblem._sampled
 
-    def counted(self: ShootingProblem, x: np.ndarray, parameter: float) -> PeriodicResponse:
+    def counted(self: ShootingProblem, x: np.ndarray, parameter: float) -> tuple[PeriodicResponse, np.ndarray]:
         sampled.append(parameter)
         return orbit(self, x, parameter)
 
-    monkeypatch.setattr(ShootingProblem, "orbit", counted)
+    monkeypatch.setattr(ShootingProblem, "_sampled", counted)
     rows = method.rows(source, shooting, pieces, points)
     assert set(sampled) == {1.9}  # only the start's row is corrected and sampled
     monkeypatch.undo()
@@ -561,3 +566,70 @@ def test_an_asymmetric_orbit_of_an_odd_system_is_continued_by_the_whole_period_m
     for a, b in zip(declared, plain, strict=True):
         assert a.ok and b.ok and len(a.orbits) == len(b.orbits)
         assert np.allclose(a.harmonics, b.harmonics, rtol=1e-9, atol=1e-12)
+
+
+def _jumping(values: Sequence[float], where: Sequence[int], height: float = 0.3) -> list[np.ndarray]:
+    """Sampled orbits (128 samples, 2 states) smooth in the value but for a step of ``height``
+    in state 0 from the sample ``where[i]`` on at the i-th value (a disk's contact moving with
+    the frequency)."""
+    t = np.arange(128) * 2 * math.pi / 128
+    out = []
+    for value, k in zip(values, where, strict=True):
+        z = np.column_stack([np.sin(t + 0.1 * value), 0.5 * np.cos(t) * value])
+        z[k:, 0] += height
+        out.append(z)
+    return out
+
+
+def test_a_better_section_is_where_the_predictor_would_have_done_best() -> None:
+    """The predictor error of the quadratic through three orbits at each sample: where a step
+    moves across samples 40-43 with the value, a section there scores the step's size and one
+    far from it the smooth part's round-off; so from section 41 the march moves (to a sample
+    away from 38-46), from section 100 it stays, and it stays below ``section_floor``, within
+    ``section_ratio``, or with fewer than four sampled orbits or the start's (None) among them."""
+    values = [1.0, 1.1, 1.2, 1.3]
+    samples = _jumping(values, [40, 41, 42, 43])
+    settings = ContinuationSweepSettings()
+    moved = _better_section(values, samples, 41, 128, settings)
+    assert moved is not None and not 38 <= moved <= 46
+    assert _better_section(values, samples, 100, 128, settings) is None
+    assert _better_section(values, samples, 41, 128, replace(settings, section_floor=1.0)) is None
+    assert _better_section(values, samples, 41, 128, replace(settings, section_ratio=math.inf)) is None
+    assert _better_section(values[1:], samples[1:], 41, 128, settings) is None
+    assert _better_section(values, [None, *samples[1:]], 41, 128, settings) is None
+    # the half-period map's 64 sections: the step at 40-43 seen there, not beyond
+    moved = _better_section(values, samples, 41, 64, settings)
+    assert moved is not None and moved < 64 and not 38 <= moved <= 46
+
+
+def test_a_march_that_moves_its_section_lands_on_the_same_orbits(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Above the Duffing oscillator's folds, a march made to move its section whenever another
+    does better (``section_floor`` 0, ``section_ratio`` 1) gives the march's rows at its own
+    section 0 (|harmonic| to 1e-7 relative: both to the Newton tolerance 1e-9), the curve's
+    states at t = 0 (to 1e-8), and the same multipliers at the end (1e-7)."""
+    source, points, settings = _above_the_folds(march=True)
+    settings = replace(settings, split_points=10**6)
+    moved: list[int] = []
+    at_section = ShootingProblem.at_section
+
+    def counted(self: ShootingProblem, section: int) -> ShootingProblem:
+        moved.append(section)
+        return at_section(self, section)
+
+    monkeypatch.setattr(ShootingProblem, "at_section", counted)
+    kept = ContinuationMethod(settings=replace(settings, section_ratio=math.inf))
+    pieces, shooting, _ = kept.branches(source, points)
+    assert moved == []
+    rows = kept.rows(source, shooting, pieces, points)
+    moving = ContinuationMethod(settings=replace(settings, section_floor=0.0, section_ratio=1.0))
+    others, own, _ = moving.branches(source, points)
+    assert moved and all(0 < k < 128 for k in moved)
+    again = moving.rows(source, own, others, points)
+    a, b = pieces[0].branch, others[0].branch
+    assert list(a.parameters) == list(b.parameters)
+    np.testing.assert_allclose(b.states, a.states, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(np.sort_complex(b.points[-1].multipliers), np.sort_complex(a.points[-1].multipliers),
+                               rtol=1e-7)  # fmt: skip
+    for value in a.parameters[1:]:
+        np.testing.assert_allclose(np.abs(again[value][0].record.harmonics), np.abs(rows[value][0].record.harmonics),
+                                   rtol=1e-7, atol=1e-12)  # fmt: skip

@@ -46,3 +46,51 @@ def test_the_sampled_orbit_is_the_period_maps_and_its_samples_are_the_orbits(w: 
     assert problem.steps - steps == orbit.steps
     if rtol >= 1e-6:
         assert orbit.steps < 128  # the samples add no steps
+
+
+@pytest.mark.parametrize("half", [False, True])
+@pytest.mark.parametrize("section", [1, 37, 63])
+def test_a_section_after_t_0_has_the_same_orbit_samples_and_multipliers(section: int, half: bool) -> None:
+    """The map at the section t_0 = k T / 128 (over the whole period or, the oscillator being
+    odd under a half period's shift, the half): its fixed point is the exact orbit's state at
+    t_0, found by Newton from a start 1e-2 off to the Newton tolerance 1e-10; its sampled orbit,
+    rotated to start at t = 0, is the exact orbit at the 128 samples within 50 rtol (as at the
+    section 0, above), and its final state the state at t = T; its Floquet multipliers are the
+    section 0's, exp(lambda_i T), to 1e-7 (the monodromies at two sections are similar matrices,
+    both the integrator's at rtol 1e-8)."""
+    from dataclasses import replace
+
+    from enginemount.solvers import continuation as cont
+
+    w, rtol = 1.3, 1e-8
+    system = replace(rs.duffing_oscillator(ZETA, W0, 0.0, FORCE), half_period_odd=True)
+    settings = ShootingSettings(rtol=rtol, atol=rtol)
+    zero = ShootingProblem(system, settings=settings, half=half)
+    problem = zero.at_section(section)
+    assert problem.half == half and problem.sections == (64 if half else 128)
+    period = 2 * math.pi / w
+    exact = _exact(w, np.arange(128) * period / 128)
+    amplitude = float(np.max(np.abs(exact)))
+    result = cont.correct(problem, exact[section] + 1e-2, w, cont.ContinuationSettings(tolerance=1e-10))
+    assert result.converged
+    assert float(np.max(np.abs(result.x - exact[section]))) <= 50 * rtol * amplitude
+    orbit = problem.orbit(result.x, w)
+    assert float(np.max(np.abs(orbit.states - exact))) <= 50 * rtol * amplitude
+    np.testing.assert_allclose(orbit.final_state, exact[0], rtol=0, atol=50 * rtol * amplitude)
+    mu = np.sort_complex(problem.linearise(result.x, w).multipliers)
+    mu_zero = np.sort_complex(zero.linearise(exact[0], w).multipliers)
+    np.testing.assert_allclose(mu, mu_zero, rtol=1e-7)
+    lam = np.linalg.eigvals(np.array([[0.0, 1.0], [-(W0**2), -2 * ZETA * W0]]))
+    np.testing.assert_allclose(np.sort_complex(mu), np.sort_complex(np.exp(lam * period)), rtol=1e-6)
+
+
+def test_a_section_outside_the_integrated_samples_is_refused() -> None:
+    """0 <= section < the samples the map integrates: 128 over the period, 64 over half of it."""
+    from dataclasses import replace
+
+    system = replace(rs.duffing_oscillator(ZETA, W0, 0.0, FORCE), half_period_odd=True)
+    ShootingProblem(system, section=127)
+    with pytest.raises(ValueError, match="section 64: the map integrates 64 samples"):
+        ShootingProblem(system, half=True, section=64)
+    with pytest.raises(ValueError, match="section -1"):
+        ShootingProblem(system, section=-1)

@@ -167,6 +167,12 @@ class ContinuationSweepSettings:
     #: A marched orbit farther than this many predictor steps from its predictor is refused (it may
     #: lie on another branch, past a fold).
     march_reach: float = 3.0
+    #: A march moves its Poincare section to the sample where its predictor would have done best
+    #: at the last point, where at its own section the predictor was more than ``section_ratio``
+    #: times as far off, and more than ``section_floor`` (scaled states; :func:`_better_section`).
+    #: ``math.inf``: never (at least 1).
+    section_ratio: float = 10.0
+    section_floor: float = 1e-3
 
 
 @dataclass(frozen=True)
@@ -677,25 +683,35 @@ def _marched(
     def u(x: np.ndarray, value: float) -> np.ndarray:
         return np.concatenate([x, [value / scale]])
 
-    def add(x: np.ndarray, value: float, own: cont.Linearisation | None, iterations: int, calls: int) -> None:
-        mu = own.multipliers if own is not None else None
+    def add(
+        x: np.ndarray, value: float, mu: np.ndarray | None, chord: cont.Linearisation | None, iterations: int,
+        calls: int,
+    ) -> None:  # fmt: skip
         before = curve.points[-1] if curve.points else None
         arclength = 0.0 if before is None else before.arclength + float(
             np.linalg.norm(u(x, value) - u(before.x, before.parameter)))  # fmt: skip
         curve.points.append(cont.BranchPoint(
             x, float(value), True, cont.is_stable(mu, s.stability_margin), mu, arclength, iterations, calls,
-            None, own if own is not None else lin))  # fmt: skip
+            None, chord))  # fmt: skip
 
-    add(np.array(x, dtype=float), begin, lin, 0, 1)
+    add(np.array(x, dtype=float), begin, lin.multipliers, lin, 0, 1)
     known = 0  # the last point with multipliers
     slope = _slope(lin)
     within = replace(s, tolerance=settings.row_tolerance, stability=False)
     found: list[tuple[float, bytes]] = []
     held: list[PeriodicResponse] = []
     since = halved = 0
+    # The march's own Poincare section (``section`` of the problem), moved where the predictor
+    # does better (:func:`_better_section`); the curve's points keep the problem's section 0:
+    # their states at t = 0, from their sampled orbits. ``at`` holds each point's state at the
+    # march's section and ``samples`` its sampled orbit's scaled states (None for the start).
+    here = problem
+    at: list[np.ndarray] = [curve.points[0].x]
+    samples: list[np.ndarray | None] = [None]
+    system_scale = problem.system.scale
 
     def sampled(x: np.ndarray, value: float) -> np.ndarray:
-        response, residual = problem.sampled(x, value)
+        response, residual = here.sampled(x, value)
         held[:] = [response]
         return residual
 
@@ -710,16 +726,15 @@ def _marched(
         value = pending[0]
         last = curve.points[-1]
         if len(curve.points) >= 2:
-            tail = curve.points[-3:]
-            guess = _lagrange(np.array([q.parameter for q in tail]), np.array([q.x for q in tail]), value)
+            guess = _lagrange(np.array([q.parameter for q in curve.points[-3:]]), np.array(at[-3:]), value)
         else:
-            guess = last.x + (value - last.parameter) * slope if slope is not None else last.x.copy()
+            guess = at[-1] + (value - last.parameter) * slope if slope is not None else at[-1].copy()
         try:
-            result: cont.CorrectorResult | None = cont.correct(problem, guess, value, within, lin, None, sampled, True)
+            result: cont.CorrectorResult | None = cont.correct(here, guess, value, within, lin, None, sampled, True)
         except SolverFailure:
             result = None
         accepted = result is not None and result.converged and float(np.linalg.norm(result.x - guess)) <= (
-            settings.march_reach * float(np.linalg.norm(u(guess, value) - u(last.x, last.parameter))))  # fmt: skip
+            settings.march_reach * float(np.linalg.norm(u(guess, value) - u(at[-1], last.parameter))))  # fmt: skip
         if not accepted or result is None:
             if halved < settings.march_halvings:
                 halved += 1
@@ -732,10 +747,27 @@ def _marched(
             lin = result.linearisation
         own = lin if result.current and result.linearisations else None
         calls = result.linearisations
+        states = held[0].states / system_scale
+        x_here = result.x
+        better = _better_section(
+            [q.parameter for q in curve.points[-3:]] + [value], [*samples[-3:], states], here.section, here.sections,
+            settings,
+        )  # fmt: skip
+        if better is not None:
+            # a monodromy at the new section (the old one's Jacobian is in other coordinates)
+            try:
+                moved = here.at_section(better)
+                x_moved = states[better].copy()
+                own = lin = moved.linearise(x_moved, value)
+            except SolverFailure:
+                return curve, False
+            here, x_here = moved, x_moved
+            at[-2:] = [q[better].copy() for q in samples[-2:] if q is not None]  # (none is None)
+            calls += 1
         since = 0 if own is not None else since + 1
         if own is None and (since >= settings.march_spacing or not pending):
             try:
-                own = lin = problem.linearise(result.x, value)
+                own = lin = here.linearise(x_here, value)
             except SolverFailure:
                 return curve, False
             calls += 1
@@ -745,14 +777,58 @@ def _marched(
             if before is not None and own.multipliers is not None and cont.crossings(before, own.multipliers):
                 cut_back()
                 return curve, False
-        add(result.x, value, own, result.iterations, calls)
+        # the point's state at t = 0; the multipliers are every section's, but a Jacobian at
+        # another section is no chord for that state
+        x_zero = x_here if here.section == 0 else states[0].copy()
+        chord = (own if own is not None else lin) if here.section == 0 else None
+        add(x_zero, value, own.multipliers if own is not None else None, chord, result.iterations, calls)
+        at.append(x_here)
+        samples.append(states)
         if own is not None:
             known = len(curve.points) - 1
         if value in landing.requested:
-            key = (value, result.x.tobytes())
+            key = (value, x_zero.tobytes())
             landing.responses[key] = held[0]
             found.append(key)
     return curve, True
+
+
+def _better_section(
+    values: Sequence[float], samples: Sequence[np.ndarray | None], section: int, sections: int,
+    settings: ContinuationSweepSettings,
+) -> int | None:  # fmt: skip
+    """A better Poincare section for a march than ``section``, or None.
+
+    ``values`` and ``samples``: the last points' parameters and their sampled orbits' scaled
+    states (samples x states, starting at t = 0; the newest last). The march predicts each
+    point from the three before it (a quadratic in the parameter), so the predictor's error
+    at every sample k, e_k = max over the states of |predicted - found|, is known at once for
+    every section k; over the neighbouring samples k - 1 ... k + 1 (the largest), it is the
+    section's score. The best section is returned where the current one scores more than
+    ``section_ratio`` times it and more than ``section_floor`` (below that a predictor costs no
+    iterations more than the tolerance allows): a section where a decoupler disk reaches or
+    leaves its stop makes the state there jump with the frequency (on the default vehicle's
+    road sweep predictors 0.13 off at t = 0 between 9 and 11 Hz, 7e-5 a quarter period later;
+    docs/periodic-orbits.md, "The continuation method of the sweeps", Poincare section)."""
+    if len(values) < 4 or any(q is None for q in samples[-4:]):
+        return None
+    lam = np.asarray(values[-4:], dtype=float)
+    known = [q for q in samples[-4:] if q is not None]
+    weights = np.ones(3)
+    for i in range(3):
+        for j in range(3):
+            if j != i:
+                weights[i] *= (lam[3] - lam[j]) / (lam[i] - lam[j])
+    predicted = weights[0] * known[0] + weights[1] * known[1] + weights[2] * known[2]
+    error = np.max(np.abs(predicted - known[3]), axis=1)[:sections]
+    # the half-period map's sections wrap onto themselves (y -> -y), the whole period's too
+    score = np.maximum(np.maximum(error, np.roll(error, 1)), np.roll(error, -1))
+    best = int(np.argmin(score))
+    current = float(score[section])
+    ratio = max(settings.section_ratio, 1.0)
+    if best != section and current > settings.section_floor and current > ratio * float(score[best]):
+        return best
+    return None
 
 
 def _slope(lin: cont.Linearisation) -> np.ndarray | None:

@@ -327,12 +327,22 @@ class ShootingProblem:
     period, (-Phi_h)^2) the squares of its eigenvalues; a sampled orbit is the half period's
     samples followed by their negatives (docs/periodic-orbits.md, "The continuation method of
     the sweeps", Half-period symmetry).
+
+    ``section`` (an integer k, 0 <= k < the samples the map integrates): the Poincare section
+    at t_0 = k T / ``samples_per_period`` rather than at t = 0, so that x = y(t_0) / scale and P
+    integrates from t_0 over the same length. Every section gives the same orbits and the same
+    Floquet multipliers (the monodromies of two sections are similar matrices), but not the
+    same Newton iteration: a section where a decoupler disk is in the middle of a fast change
+    makes y(t_0) a steep function of the parameter and of the state (docs/periodic-orbits.md,
+    "The continuation method of the sweeps", Poincare section). A sampled orbit's samples are
+    those of the section 0 (its samples start at t = 0), rotated from the section's.
     """
 
     system: ForcedSystem
     multiple: int = 1
     settings: ShootingSettings = field(default_factory=ShootingSettings)
     half: bool = False
+    section: int = 0
     maps: int = 0
     monodromies: int = 0
     steps: int = 0
@@ -346,6 +356,8 @@ class ShootingProblem:
     def __post_init__(self) -> None:
         if self.half and not self.can_halve(self.system, self.multiple):
             raise ValueError("a half-period map needs a half-period-odd system, one period and conserved values 0")
+        if not 0 <= self.section < self.sections:
+            raise ValueError(f"section {self.section}: the map integrates {self.sections} samples, 0 <= section < that")
         n = self.dimension = int(self.system.scale.shape[0])
         g = self.system.invariants
         if g is None or g.shape[0] == 0:
@@ -375,12 +387,29 @@ class ShootingProblem:
         return system.half_period_odd and multiple == 1 and held_at_zero
 
     def halved(self) -> ShootingProblem:
-        """The same problem by the half-period map (``half``; :meth:`can_halve` must hold)."""
+        """The same problem by the half-period map (``half``; :meth:`can_halve` must hold), at
+        the section 0."""
         return ShootingProblem(self.system, 1, self.settings, half=True)
 
     def whole(self) -> ShootingProblem:
-        """The same problem by the map over its whole ``multiple`` periods."""
+        """The same problem by the map over its whole ``multiple`` periods, at the section 0."""
         return ShootingProblem(self.system, self.multiple, self.settings)
+
+    @property
+    def sections(self) -> int:
+        """The sections there are: the samples the map integrates (half a period's with ``half``)."""
+        rows = self.settings.samples_per_period * self.multiple
+        return rows // 2 if self.half else rows
+
+    def at_section(self, section: int) -> ShootingProblem:
+        """The same problem with its Poincare section at the sample ``section``."""
+        return ShootingProblem(self.system, self.multiple, self.settings, half=self.half, section=int(section))
+
+    def _start_time(self, parameter: float) -> float:
+        """t_0 of the section: ``section`` samples of the forcing period."""
+        if self.section == 0:
+            return 0.0
+        return self.section * self.system.period(parameter) / self.settings.samples_per_period
 
     @property
     def _periods(self) -> float:
@@ -421,7 +450,7 @@ class ShootingProblem:
         start = time.perf_counter()
         status = period_map(
             system.rhs, system.jac, p, p_plus, p_minus, inv_two_delta,
-            np.ascontiguousarray(x * scale, dtype=np.float64), 0.0, duration, scale,
+            np.ascontiguousarray(x * scale, dtype=np.float64), self._start_time(parameter), duration, scale,
             settings.rtol, settings.atol, h_max, settings.max_steps, system.n_kinematic, monodromy,
             y_end, sensitivity, stats,
         )  # fmt: skip
@@ -458,7 +487,8 @@ class ShootingProblem:
         if period_rate != 0.0:
             y = np.ascontiguousarray(end * system.scale, dtype=np.float64)
             rate = np.empty(n)
-            system.rhs(self._duration(parameter), y, np.ascontiguousarray(system.pack(parameter)), rate)
+            end_time = self._start_time(parameter) + self._duration(parameter)
+            system.rhs(end_time, y, np.ascontiguousarray(system.pack(parameter)), rate)
             derivative += rate / system.scale * (self._periods * period_rate)
         if self.half:
             phi, derivative = -phi, -derivative
@@ -481,14 +511,19 @@ class ShootingProblem:
 
     def sampled(self, x: np.ndarray, parameter: float) -> tuple[PeriodicResponse, np.ndarray]:
         """:meth:`orbit`, and the residual R(x, lambda) of the same integration (for free)."""
-        response = self.orbit(x, parameter)
+        response, image = self._sampled(x, parameter)
         if response.status != rb.SUCCESS:
             raise SolverFailure(f"period map at {parameter:.6g}: {response.message}")
-        return response, self._project(response.final_state / self.system.scale - x, x)
+        return response, self._project(image / self.system.scale - x, x)
 
     def orbit(self, x: np.ndarray, parameter: float) -> PeriodicResponse:
-        """The orbit through x sampled over its period, as a time-marching run reports it
-        (one window of ``multiple`` forcing periods starting at t = 0)."""
+        """The orbit through x (the state at the section) sampled over its period, as a
+        time-marching run reports it (one window of ``multiple`` forcing periods starting at
+        t = 0, its final state that at the window's end)."""
+        return self._sampled(x, parameter)[0]
+
+    def _sampled(self, x: np.ndarray, parameter: float) -> tuple[PeriodicResponse, np.ndarray]:
+        """:meth:`orbit` and the map's image P(x) (unscaled)."""
         system, settings = self.system, self.settings
         n = self.dimension
         rows = settings.samples_per_period * self.multiple
@@ -501,20 +536,27 @@ class ShootingProblem:
         # over half a period (``half``), its samples; the other half's are their negatives
         integrated = rows // 2 if self.half else rows
         status = sample_orbit(
-            system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0, 0.0,
-            duration, np.ascontiguousarray(system.scale, dtype=np.float64), settings.rtol, settings.atol,
-            self._h_max(parameter), settings.max_steps, system.n_kinematic, states[:integrated],
-            outputs[:integrated], y_end, stats,
+            system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0,
+            self._start_time(parameter), duration, np.ascontiguousarray(system.scale, dtype=np.float64),
+            settings.rtol, settings.atol, self._h_max(parameter), settings.max_steps, system.n_kinematic,
+            states[:integrated], outputs[:integrated], y_end, stats,
         )  # fmt: skip
         if self.half:
             states[integrated:] = -states[:integrated]
             outputs[integrated:] = -outputs[:integrated]
             y_end = self._image(y_end)
         change = float(np.max(np.abs(y_end / system.scale - x))) if status == rb.SUCCESS else math.inf
+        final = y_end
+        if self.section:
+            # sample k of the window is at t = k T / samples, the section's sample k - section
+            states = np.roll(states, self.section, axis=0)
+            outputs = np.roll(outputs, self.section, axis=0)
+            final = states[0].copy()  # the state at the window's end, t = q T (as at t = 0)
         length = self.system.period(parameter) * self.multiple
-        return PeriodicResponse(
-            time=np.arange(rows) * (length / rows), outputs=outputs, states=states, final_state=y_end,
+        response = PeriodicResponse(
+            time=np.arange(rows) * (length / rows), outputs=outputs, states=states, final_state=final,
             periods=self.multiple, period_multiple=self.multiple, window_periods=self.multiple,
             converged=status == rb.SUCCESS, change=change, estimate=change, status=int(status),
             steps=int(stats[rb.STAT_STEPS]), rejected=int(stats[rb.STAT_REJECTED]), rhs_calls=int(stats[rb.STAT_RHS]),
         )  # fmt: skip
+        return response, y_end
