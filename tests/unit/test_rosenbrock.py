@@ -201,3 +201,30 @@ def test_non_finite_rhs_reports_failure() -> None:
     assert status != rb.SUCCESS
     assert y_out[1, 0] == pytest.approx(np.exp(-0.25), rel=1e-5)
     assert np.isnan(y_out[2, 0])
+
+
+def test_an_addressed_function_integrates_as_its_dispatcher_to_the_bit() -> None:
+    """The compiled integrator called with rb.Addressed wrappers (the address looked up once)
+    takes the dispatchers' steps exactly: the same states to the bit and the same counts; the
+    wrapper called from Python writes what the dispatcher writes, and wrapping twice is once."""
+    a = np.array([[0.0, 1.0], [-4.0, -0.4]])
+    p = np.concatenate([a.ravel(), [0.0, 1.0], [1.7]])
+    t = np.linspace(0.0, 10.0, 21)
+    y0 = np.array([0.3, -0.1])
+    scale = np.ones(2)
+    outputs, counts = [], []
+    wrapped_pair = (rb.addressed(linear_rhs, rb.RHS_SIGNATURE), rb.addressed(linear_jac, rb.JAC_SIGNATURE))
+    for rhs, jac in [(linear_rhs, linear_jac), wrapped_pair]:
+        y_out = np.empty((t.size, 2))
+        stats = np.zeros(rb.N_STATS)
+        assert rb.integrate(rhs, jac, y0, t, p, scale, 1e-8, 1e-8, 1.0, 10**6, y_out, stats, 0) == rb.SUCCESS
+        outputs.append(y_out)
+        counts.append(stats.copy())
+    np.testing.assert_array_equal(outputs[0], outputs[1])
+    np.testing.assert_array_equal(counts[0], counts[1])
+    wrapped = rb.addressed(linear_rhs, rb.RHS_SIGNATURE)
+    assert isinstance(wrapped, rb.Addressed) and rb.addressed(wrapped, rb.RHS_SIGNATURE) is wrapped
+    direct, through = np.empty(2), np.empty(2)
+    linear_rhs(0.3, y0, p, direct)
+    wrapped(0.3, y0, p, through)
+    np.testing.assert_array_equal(direct, through)

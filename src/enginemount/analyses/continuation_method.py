@@ -52,6 +52,7 @@ from enginemount.analyses.points import Key, OrbitRow, PointRecord
 from enginemount.errors import SolverFailure
 from enginemount.solvers import affine
 from enginemount.solvers import continuation as cont
+from enginemount.solvers import rosenbrock as rb
 from enginemount.solvers.periodic import NOT_CONVERGED, PeriodicResponse
 from enginemount.solvers.shooting import ForcedSystem, ShootingProblem, ShootingSettings
 
@@ -243,13 +244,15 @@ class ContinuationMethod:
         samples = self.settings.shooting.samples_per_period
         margin = self.settings.continuation.stability_margin
         out: dict[float, list[_Row]] = {}
+        # the compiled loops' functions, their addresses looked up once (rosenbrock.Addressed)
+        rhs, output = rb.addressed(system.rhs, rb.RHS_SIGNATURE), rb.addressed(system.output, rb.OUTPUT_SIGNATURE)
         for point in points:
             value = problem.sweep_value(point)
             p, period = system.pack(value), system.period(value)
             a = affine.state_matrix(system.rhs, system.jac, p, system.scale, period)
             if a is None:
                 return None
-            orbit = affine.periodic_orbit(system.rhs, system.output, a, p, period, system.n_outputs, samples)
+            orbit = affine.periodic_orbit(rhs, output, a, p, period, system.n_outputs, samples)
             if orbit is None:
                 return None
             record = problem.record(point, orbit.response)

@@ -35,6 +35,8 @@ from typing import TypeAlias
 
 import numpy as np
 from numba import njit, types
+from numba.core.typing.templates import Signature
+from numba.experimental.function_type import _get_wrapper_address
 
 import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
 
@@ -91,6 +93,38 @@ D = np.array([
     [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823, 1.025137723295662, 0.0],
     [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386, -6.594389125716872, 0.0],
 ])  # fmt: skip
+
+
+class Addressed(types.WrapperAddressProtocol):
+    """A compiled function of the contract (``rhs``, ``jac``, an output) with its machine
+    address looked up once.
+
+    A numba dispatcher passed to a kernel whose argument is a first-class function type is
+    converted to its address at every call: about 40 us a function on this project's 2-core
+    host, over 0.1 s of a 200-point continuation sweep's 4 s on one thread, with the GIL held
+    (docs/performance.md, "Compiled code and its cache"). Wrapped, the kernel reads the address
+    kept here and calls the function's C wrapper; calling it from Python calls the dispatcher.
+    """
+
+    def __init__(self, function: Callable[..., None], signature: Signature) -> None:
+        self.function = function
+        self._signature = signature
+        self._address = int(_get_wrapper_address(function, signature))
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self) -> Signature:
+        return self._signature
+
+    def __call__(self, *args: object) -> None:
+        self.function(*args)
+
+
+def addressed(function: Callable[..., None], signature: Signature) -> Callable[..., None]:
+    """``function`` as an :class:`Addressed` (itself if it is one already)."""
+    return function if isinstance(function, Addressed) else Addressed(function, signature)
+
 
 #: Status codes returned by the compiled routines.
 SUCCESS = 0

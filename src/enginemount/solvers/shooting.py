@@ -349,6 +349,9 @@ class ShootingProblem:
     seconds: float = 0.0
     monodromy_seconds: float = 0.0
     dimension: int = field(init=False)
+    _rhs: rb.RhsFunction = field(init=False, repr=False)
+    _jac: rb.JacFunction = field(init=False, repr=False)
+    _output: rb.RhsFunction = field(init=False, repr=False)
     _basis: np.ndarray = field(init=False, repr=False)
     _constraints: np.ndarray = field(init=False, repr=False)
     _targets: np.ndarray = field(init=False, repr=False)
@@ -359,6 +362,10 @@ class ShootingProblem:
         if not 0 <= self.section < self.sections:
             raise ValueError(f"section {self.section}: the map integrates {self.sections} samples, 0 <= section < that")
         n = self.dimension = int(self.system.scale.shape[0])
+        system = self.system
+        self._rhs = rb.addressed(system.rhs, rb.RHS_SIGNATURE)
+        self._jac = rb.addressed(system.jac, rb.JAC_SIGNATURE)
+        self._output = rb.addressed(system.output, rb.OUTPUT_SIGNATURE)
         g = self.system.invariants
         if g is None or g.shape[0] == 0:
             self._basis, self._constraints, self._targets = np.eye(n), np.zeros((0, n)), np.zeros(0)
@@ -449,7 +456,7 @@ class ShootingProblem:
         h_max = self._h_max(parameter)
         start = time.perf_counter()
         status = period_map(
-            system.rhs, system.jac, p, p_plus, p_minus, inv_two_delta,
+            self._rhs, self._jac, p, p_plus, p_minus, inv_two_delta,
             np.ascontiguousarray(x * scale, dtype=np.float64), self._start_time(parameter), duration, scale,
             settings.rtol, settings.atol, h_max, settings.max_steps, system.n_kinematic, monodromy,
             y_end, sensitivity, stats,
@@ -536,7 +543,7 @@ class ShootingProblem:
         # over half a period (``half``), its samples; the other half's are their negatives
         integrated = rows // 2 if self.half else rows
         status = sample_orbit(
-            system.rhs, system.jac, system.output, np.ascontiguousarray(system.pack(parameter)), y0,
+            self._rhs, self._jac, self._output, np.ascontiguousarray(system.pack(parameter)), y0,
             self._start_time(parameter), duration, np.ascontiguousarray(system.scale, dtype=np.float64),
             settings.rtol, settings.atol, self._h_max(parameter), settings.max_steps, system.n_kinematic,
             states[:integrated], outputs[:integrated], y_end, stats,
