@@ -12,12 +12,14 @@ import math
 
 import numpy as np
 import pytest
+from numba import njit
 
 from enginemount.model import linear
 from enginemount.model import vehicle as vm
 from enginemount.params.loading import load_vehicle
 from enginemount.solvers import affine
 from enginemount.solvers import reference_systems as rs
+from enginemount.solvers import rosenbrock as rb
 
 ZETA, W0, FORCE = 0.05, 2.0, 0.7
 
@@ -93,8 +95,10 @@ def test_a_constant_jacobian_that_does_not_match_the_right_hand_side_is_not_affi
     Jacobian is constant, but f(t, y) - f(t, 0) is not A y."""
     base = rs.duffing_oscillator(ZETA, W0, 0.3, FORCE)
 
+    @njit(rb.JAC_SIGNATURE)
     def linear_part(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
-        jacobian[:, :] = [[0.0, 1.0], [-p[rs.P_STIFFNESS], -p[rs.P_DAMPING]]]
+        jacobian[0, 0], jacobian[0, 1] = 0.0, 1.0
+        jacobian[1, 0], jacobian[1, 1] = -p[rs.P_STIFFNESS], -p[rs.P_DAMPING]
 
     p = base.pack(1.0)
     assert affine.state_matrix(base.rhs, base.jac, p, base.scale, base.period(1.0)) is None

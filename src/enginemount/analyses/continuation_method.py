@@ -246,13 +246,18 @@ class ContinuationMethod:
         out: dict[float, list[_Row]] = {}
         # the compiled loops' functions, their addresses looked up once (rosenbrock.Addressed)
         rhs, output = rb.addressed(system.rhs, rb.RHS_SIGNATURE), rb.addressed(system.output, rb.OUTPUT_SIGNATURE)
+        jac = rb.addressed(system.jac, rb.JAC_SIGNATURE)
+        last: tuple[np.ndarray, np.ndarray] | None = None  # the last point's A and its eigenvalues
         for point in points:
             value = problem.sweep_value(point)
             p, period = system.pack(value), system.period(value)
-            a = affine.state_matrix(system.rhs, system.jac, p, system.scale, period)
+            a = affine.state_matrix(rhs, jac, p, system.scale, period)
             if a is None:
                 return None
-            orbit = affine.periodic_orbit(rhs, output, a, p, period, system.n_outputs, samples)
+            # A is the same at every point of a road sweep: its eigenvalues are, to the bit
+            if last is None or not np.array_equal(a, last[0]):
+                last = (a, np.linalg.eigvals(a))
+            orbit = affine.periodic_orbit(rhs, output, a, p, period, system.n_outputs, samples, last[1])
             if orbit is None:
                 return None
             record = problem.record(point, orbit.response)

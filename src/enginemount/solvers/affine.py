@@ -65,22 +65,57 @@ def state_matrix(
     if not np.all(np.isfinite(a)):
         return None
     rng = np.random.default_rng(7)
+    states = np.empty((samples, n))
+    times = np.empty(samples)
+    for k in range(samples):
+        size = 0.5 if k % 2 == 0 else 25.0
+        states[k] = rng.normal(size=n) * size * scale
+        times[k] = rng.uniform(0.0, period)
+    return a if _is_affine(rhs, jac, p, a, states, times, AFFINE_TOLERANCE) else None
+
+
+@njit(
+    types.boolean(rb.RhsType, rb.JacType, types.float64[::1], types.float64[:, ::1], types.float64[:, ::1],
+                  types.float64[::1], types.float64),
+    cache=True, nogil=True,
+)  # fmt: skip
+def _is_affine(
+    rhs: rb.RhsFunction, jac: rb.JacFunction, p: np.ndarray, a: np.ndarray, states: np.ndarray, times: np.ndarray,
+    tolerance: float,
+) -> bool:  # fmt: skip
+    """Whether, at each state (row) and time, the Jacobian equals ``a`` and f(t, y) - f(t, 0)
+    equals a y, each to ``tolerance`` of the largest term (:func:`state_matrix`)."""
+    n = a.shape[0]
+    largest = 1e-300
+    for r in range(n):
+        for c in range(n):
+            largest = max(largest, abs(a[r, c]))
     j = np.empty((n, n))
     f = np.empty(n)
     f0 = np.empty(n)
-    for k in range(samples):
-        size = 0.5 if k % 2 == 0 else 25.0
-        y = np.ascontiguousarray(rng.normal(size=n) * size * scale)
-        t = float(rng.uniform(0.0, period))
-        jac(t, y, p, j)
-        if not np.all(np.abs(j - a) <= AFFINE_TOLERANCE * max(float(np.max(np.abs(a))), 1e-300)):
-            return None
-        rhs(t, y, p, f)
-        rhs(t, np.zeros(n), p, f0)
-        terms = np.abs(a) @ np.abs(y) + np.abs(f0)
-        if not np.all(np.abs(f - f0 - a @ y) <= AFFINE_TOLERANCE * max(float(np.max(terms)), 1e-300)):
-            return None
-    return a
+    zero = np.zeros(n)
+    for k in range(times.shape[0]):
+        y = states[k]
+        jac(times[k], y, p, j)
+        for r in range(n):
+            for c in range(n):
+                if not abs(j[r, c] - a[r, c]) <= tolerance * largest:
+                    return False
+        rhs(times[k], y, p, f)
+        rhs(times[k], zero, p, f0)
+        terms = 1e-300
+        for r in range(n):
+            acc = abs(f0[r])
+            for c in range(n):
+                acc += abs(a[r, c]) * abs(y[c])
+            terms = max(terms, acc)
+        for r in range(n):
+            ay = 0.0
+            for c in range(n):
+                ay += a[r, c] * y[c]
+            if not abs(f[r] - f0[r] - ay) <= tolerance * terms:
+                return False
+    return True
 
 
 @dataclass(frozen=True)
@@ -118,11 +153,12 @@ def _outputs(
 
 def periodic_orbit(
     rhs: Callable[..., Any], output: Callable[..., Any], a: np.ndarray, p: np.ndarray, period: float,
-    n_outputs: int, samples: int,
+    n_outputs: int, samples: int, eigenvalues: np.ndarray | None = None,
 ) -> AffineOrbit | None:  # fmt: skip
     """The orbit of y' = A y + b(t), b(t) = f(t, 0), over one period from t = 0, at ``samples``
     equal steps (a power of two), or None when b is not resolved by them or a multiplier is 1
-    (no unique orbit). Module docstring."""
+    (no unique orbit). ``eigenvalues``: A's, if the caller has them (a sweep whose A is the
+    same at every point). Module docstring."""
     n = a.shape[0]
     p = np.ascontiguousarray(p, dtype=np.float64)
     times = np.arange(samples) * (period / samples)
@@ -132,7 +168,7 @@ def periodic_orbit(
     top = magnitude[samples // 2 - samples // 8 : samples // 2 + samples // 8 + 1]
     if np.max(top) > 1e-12 * max(float(np.max(magnitude)), 1e-300):
         return None
-    eigenvalues = np.linalg.eigvals(a)
+    eigenvalues = np.linalg.eigvals(a) if eigenvalues is None else eigenvalues
     multipliers = np.exp(eigenvalues * period)
     if np.any(np.abs(multipliers - 1.0) <= 1e-12):
         return None
