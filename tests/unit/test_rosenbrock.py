@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import pytest
 import scipy.linalg
@@ -224,6 +225,7 @@ def test_an_addressed_function_integrates_as_its_dispatcher_to_the_bit() -> None
     np.testing.assert_array_equal(counts[0], counts[1])
     wrapped = rb.addressed(linear_rhs, rb.RHS_SIGNATURE)
     assert isinstance(wrapped, rb.Addressed) and rb.addressed(wrapped, rb.RHS_SIGNATURE) is wrapped
+    assert numba.typeof(wrapped) == rb.RhsType  # its type made once, the kernels' argument type
     direct, through = np.empty(2), np.empty(2)
     linear_rhs(0.3, y0, p, direct)
     wrapped(0.3, y0, p, through)

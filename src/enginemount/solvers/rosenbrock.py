@@ -36,6 +36,7 @@ from typing import TypeAlias
 import numpy as np
 from numba import njit, types
 from numba.core.typing.templates import Signature
+from numba.core.typing.typeof import typeof_impl
 from numba.experimental.function_type import _get_wrapper_address
 
 import enginemount.compiled  # noqa: F401  (its cache locator, before the decorators below)
@@ -110,6 +111,7 @@ class Addressed(types.WrapperAddressProtocol):
         self.function = function
         self._signature = signature
         self._address = int(_get_wrapper_address(function, signature))
+        self.numba_type = types.FunctionType(signature)
 
     def __wrapper_address__(self) -> int:
         return self._address
@@ -119,6 +121,12 @@ class Addressed(types.WrapperAddressProtocol):
 
     def __call__(self, *args: object) -> None:
         self.function(*args)
+
+
+@typeof_impl.register(Addressed)
+def _typeof_addressed(value: Addressed, context: object) -> types.FunctionType:
+    """Its numba type, made once (numba's own rule for the protocol makes it at every call)."""
+    return value.numba_type
 
 
 def addressed(function: Callable[..., None], signature: Signature) -> Callable[..., None]:
