@@ -352,6 +352,7 @@ class ShootingProblem:
     _rhs: rb.RhsFunction = field(init=False, repr=False)
     _jac: rb.JacFunction = field(init=False, repr=False)
     _output: rb.RhsFunction = field(init=False, repr=False)
+    _last_pack: tuple[float, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
     _basis: np.ndarray = field(init=False, repr=False)
     _constraints: np.ndarray = field(init=False, repr=False)
     _targets: np.ndarray = field(init=False, repr=False)
@@ -412,6 +413,16 @@ class ShootingProblem:
         """The same problem with its Poincare section at the sample ``section``."""
         return ShootingProblem(self.system, self.multiple, self.settings, half=self.half, section=int(section))
 
+    def _packed(self, parameter: float) -> np.ndarray:
+        """The system's packed parameters at ``parameter`` (C-contiguous float64, not to be
+        written), kept for the last value: a march samples each value's orbit a few times."""
+        last = self._last_pack
+        if last is not None and last[0] == parameter:
+            return last[1]
+        p = np.ascontiguousarray(self.system.pack(parameter), dtype=np.float64)
+        self._last_pack = (parameter, p)
+        return p
+
     def _start_time(self, parameter: float) -> float:
         """t_0 of the section: ``section`` samples of the forcing period."""
         if self.section == 0:
@@ -439,7 +450,7 @@ class ShootingProblem:
         system, settings = self.system, self.settings
         n = self.dimension
         scale = np.ascontiguousarray(system.scale, dtype=np.float64)
-        p = np.ascontiguousarray(system.pack(parameter), dtype=np.float64)
+        p = self._packed(parameter)
         duration = self._duration(parameter)
         if monodromy:
             delta = settings.parameter_step * max(abs(parameter), 1e-12)
@@ -495,7 +506,7 @@ class ShootingProblem:
             y = np.ascontiguousarray(end * system.scale, dtype=np.float64)
             rate = np.empty(n)
             end_time = self._start_time(parameter) + self._duration(parameter)
-            system.rhs(end_time, y, np.ascontiguousarray(system.pack(parameter)), rate)
+            system.rhs(end_time, y, self._packed(parameter), rate)
             derivative += rate / system.scale * (self._periods * period_rate)
         if self.half:
             phi, derivative = -phi, -derivative
@@ -543,7 +554,7 @@ class ShootingProblem:
         # over half a period (``half``), its samples; the other half's are their negatives
         integrated = rows // 2 if self.half else rows
         status = sample_orbit(
-            self._rhs, self._jac, self._output, np.ascontiguousarray(system.pack(parameter)), y0,
+            self._rhs, self._jac, self._output, self._packed(parameter), y0,
             self._start_time(parameter), duration, np.ascontiguousarray(system.scale, dtype=np.float64),
             settings.rtol, settings.atol, self._h_max(parameter), settings.max_steps, system.n_kinematic,
             states[:integrated], outputs[:integrated], y_end, stats,
