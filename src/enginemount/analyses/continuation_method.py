@@ -490,20 +490,27 @@ class ContinuationMethod:
     @staticmethod
     def _on(curve: cont.Branch, x: np.ndarray, value: float, s: cont.ContinuationSettings) -> bool:
         """Whether the orbit x at ``value`` is one of the curve's orbits there (an orbit of
-        period q T is the same orbit from any of its q phases: each is compared)."""
+        period q T is the same orbit from any of its q phases: each is compared).
+
+        The curve's points at the value are compared first, as they are: each is an orbit there
+        already, to the Newton tolerance, far below the one of sameness (the start at an end
+        against a curve that ends there: no corrector, and no monodromy for it). Only where none
+        matches is the curve resampled at the value (every segment spanning it)."""
         tolerance = _same_orbit(s)
         own = curve.problem
-        for row in cont.resample(curve, [value], replace(s, stability=False), own):
-            if not row.converged:
-                continue
-            phases = [row.x]
+
+        def matches(orbit: np.ndarray) -> bool:
+            phases = [orbit]
             if isinstance(own, ShootingProblem) and own.multiple > 1:
                 single = ShootingProblem(own.system, 1, own.settings)
                 for _ in range(own.multiple - 1):
                     phases.append(phases[-1] + single.residual_full(phases[-1], value))
-            if any(float(np.max(np.abs(phase - x))) <= tolerance for phase in phases):
-                return True
-        return False
+            return any(float(np.max(np.abs(phase - x))) <= tolerance for phase in phases)
+
+        if any(matches(q.x) for q in curve.points if q.converged and q.parameter == value):
+            return True
+        rows = cont.resample(curve, [value], replace(s, stability=False), own)
+        return any(matches(row.x) for row in rows if row.converged)
 
     # ------------------------------------------------------------------ the rows
     def rows(
