@@ -172,3 +172,19 @@ def test_a_forcing_of_any_size_keeps_its_harmonic() -> None:
     x = tiny / (W0**2 - 1.9**2 + 2j * ZETA * W0 * 1.9)
     exact_x = np.real(x * np.exp(1j * 1.9 * orbit.response.time))
     np.testing.assert_allclose(orbit.response.outputs[:, 0], exact_x, rtol=0, atol=1e-13 * abs(x))
+
+
+def test_an_affine_right_hand_side_with_a_varying_jacobian_is_not_affine() -> None:
+    """The linear oscillator's right-hand side with a Jacobian that adds a hardening spring's
+    3 alpha x^2 (alpha 0.3): f(t, y) - f(t, 0) is A y, but the Jacobian the integrator would use
+    is not A at the sample states, so the system is not taken for affine."""
+    exact = rs.duffing_oscillator(ZETA, W0, 0.0, FORCE)
+
+    @njit(rb.JAC_SIGNATURE)
+    def hardening_jac(t: float, y: np.ndarray, p: np.ndarray, jacobian: np.ndarray) -> None:
+        jacobian[0, 0], jacobian[0, 1] = 0.0, 1.0
+        jacobian[1, 0], jacobian[1, 1] = -p[rs.P_STIFFNESS] - 0.9 * y[0] ** 2, -p[rs.P_DAMPING]
+
+    p, scale, period = exact.pack(1.0), exact.scale, exact.period(1.0)
+    assert affine.state_matrix(exact.rhs, exact.jac, p, scale, period) is not None
+    assert affine.state_matrix(exact.rhs, hardening_jac, p, scale, period) is None

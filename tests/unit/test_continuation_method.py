@@ -569,13 +569,13 @@ def test_an_asymmetric_orbit_of_an_odd_system_is_continued_by_the_whole_period_m
 
 
 def _jumping(values: Sequence[float], where: Sequence[int], height: float = 0.3) -> list[np.ndarray]:
-    """Sampled orbits (128 samples, 2 states) smooth in the value but for a step of ``height``
-    in state 0 from the sample ``where[i]`` on at the i-th value (a disk's contact moving with
-    the frequency)."""
+    """Sampled orbits (128 samples, 2 states) quadratic in the value (so that a quadratic
+    predictor is exact) but for a step of ``height`` in state 0 from the sample ``where[i]`` on
+    at the i-th value (a disk's contact moving with the frequency)."""
     t = np.arange(128) * 2 * math.pi / 128
     out = []
     for value, k in zip(values, where, strict=True):
-        z = np.column_stack([np.sin(t + 0.1 * value), 0.5 * np.cos(t) * value])
+        z = np.column_stack([np.sin(t) + 0.3 * value**2, 0.5 * np.cos(t) * value])
         z[k:, 0] += height
         out.append(z)
     return out
@@ -583,23 +583,26 @@ def _jumping(values: Sequence[float], where: Sequence[int], height: float = 0.3)
 
 def test_a_better_section_is_where_the_predictor_would_have_done_best() -> None:
     """The predictor error of the quadratic through three orbits at each sample: where a step
-    moves across samples 40-43 with the value, a section there scores the step's size and one
-    far from it the smooth part's round-off; so from section 41 the march moves (to a sample
-    away from 38-46), from section 100 it stays, and it stays below ``section_floor``, within
-    ``section_ratio``, or with fewer than four sampled orbits or the start's (None) among them."""
+    moves across samples 40-43 with the value, the predictor misses at 40-42 (by the step once,
+    twice, once) and is exact elsewhere, 39 and 43 included; a section scores the largest miss
+    over itself and its neighbours. So from section 41, and from 43 (no miss of its own), the
+    march moves, to a sample away from 38-44; from section 100 it stays even with no floor
+    (round-off); and it stays below ``section_floor``, within ``section_ratio``, or with fewer
+    than four sampled orbits or the start's (None) among them."""
     values = [1.0, 1.1, 1.2, 1.3]
     samples = _jumping(values, [40, 41, 42, 43])
     settings = ContinuationSweepSettings()
-    moved = _better_section(values, samples, 41, 128, settings)
-    assert moved is not None and not 38 <= moved <= 46
-    assert _better_section(values, samples, 100, 128, settings) is None
+    for start in (41, 43):
+        moved = _better_section(values, samples, start, 128, settings)
+        assert moved is not None and not 38 <= moved <= 44
+    assert _better_section(values, samples, 100, 128, replace(settings, section_floor=1e-12)) is None
     assert _better_section(values, samples, 41, 128, replace(settings, section_floor=1.0)) is None
     assert _better_section(values, samples, 41, 128, replace(settings, section_ratio=math.inf)) is None
     assert _better_section(values[1:], samples[1:], 41, 128, settings) is None
     assert _better_section(values, [None, *samples[1:]], 41, 128, settings) is None
     # the half-period map's 64 sections: the step at 40-43 seen there, not beyond
     moved = _better_section(values, samples, 41, 64, settings)
-    assert moved is not None and moved < 64 and not 38 <= moved <= 46
+    assert moved is not None and moved < 64 and not 38 <= moved <= 44
 
 
 def test_a_march_that_moves_its_section_lands_on_the_same_orbits(monkeypatch: pytest.MonkeyPatch) -> None:
