@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import pickle
 
 import numba
 import numpy as np
@@ -226,6 +227,8 @@ def test_an_addressed_function_integrates_as_its_dispatcher_to_the_bit() -> None
     wrapped = rb.addressed(linear_rhs, rb.RHS_SIGNATURE)
     assert isinstance(wrapped, rb.Addressed) and rb.addressed(wrapped, rb.RHS_SIGNATURE) is wrapped
     assert numba.typeof(wrapped) == rb.RhsType  # its type made once, the kernels' argument type
+    again = pickle.loads(pickle.dumps(wrapped))  # the function and signature, the address looked up anew
+    assert isinstance(again, rb.Addressed) and again.__wrapper_address__() == wrapped.__wrapper_address__()
     direct, through = np.empty(2), np.empty(2)
     linear_rhs(0.3, y0, p, direct)
     wrapped(0.3, y0, p, through)

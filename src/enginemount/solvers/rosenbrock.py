@@ -122,6 +122,11 @@ class Addressed(types.WrapperAddressProtocol):
     def __call__(self, *args: object) -> None:
         self.function(*args)
 
+    def __reduce__(self) -> tuple[type[Addressed], tuple[Callable[..., None], Signature]]:
+        """Pickled as the function and its signature: the address is looked up again where it
+        is unpickled (an address means nothing in another process)."""
+        return Addressed, (self.function, self._signature)
+
 
 @typeof_impl.register(Addressed)
 def _typeof_addressed(value: Addressed, context: object) -> types.FunctionType:

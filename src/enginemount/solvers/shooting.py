@@ -349,9 +349,9 @@ class ShootingProblem:
     seconds: float = 0.0
     monodromy_seconds: float = 0.0
     dimension: int = field(init=False)
-    _rhs: rb.RhsFunction = field(init=False, repr=False)
-    _jac: rb.JacFunction = field(init=False, repr=False)
-    _output: rb.RhsFunction = field(init=False, repr=False)
+    _rhs: rb.RhsFunction = field(init=False, repr=False, compare=False)
+    _jac: rb.JacFunction = field(init=False, repr=False, compare=False)
+    _output: rb.RhsFunction = field(init=False, repr=False, compare=False)
     _last_pack: tuple[float, np.ndarray] | None = field(default=None, init=False, repr=False, compare=False)
     _basis: np.ndarray = field(init=False, repr=False)
     _constraints: np.ndarray = field(init=False, repr=False)
