@@ -828,13 +828,8 @@ def _better_section(
     if len(values) < 4 or any(q is None for q in samples[-4:]):
         return None
     lam = np.asarray(values[-4:], dtype=float)
-    known = [q for q in samples[-4:] if q is not None]
-    weights = np.ones(3)
-    for i in range(3):
-        for j in range(3):
-            if j != i:
-                weights[i] *= (lam[3] - lam[j]) / (lam[i] - lam[j])
-    predicted = weights[0] * known[0] + weights[1] * known[1] + weights[2] * known[2]
+    known = np.array([q for q in samples[-4:] if q is not None])
+    predicted = _lagrange(lam[:3], known[:3], float(lam[3]))  # the march's own predictor, at every sample
     error = np.max(np.abs(predicted - known[3]), axis=1)[:sections]
     # the half-period map's sections wrap onto themselves (y -> -y), the whole period's too
     score = np.maximum(np.maximum(error, np.roll(error, 1)), np.roll(error, -1))
@@ -923,10 +918,10 @@ def _interpolate(parameters: np.ndarray, states: np.ndarray, value: float) -> np
 
 
 def _lagrange(parameters: np.ndarray, states: np.ndarray, value: float) -> np.ndarray:
-    """The states at ``value`` on the polynomial through the rows of ``states`` at the distinct
-    ``parameters`` (Lagrange; summed in their order): an interpolation, or a march's predictor
-    beyond its last points."""
-    guess = np.zeros(states.shape[1])
+    """The states at ``value`` on the polynomial through the rows of ``states`` (one state, or
+    one array of them, per parameter) at the distinct ``parameters`` (Lagrange; summed in their
+    order): an interpolation, or a march's predictor beyond its last points."""
+    guess = np.zeros(states.shape[1:])
     for i, li in enumerate(parameters):
         weight = 1.0
         for j, lj in enumerate(parameters):
