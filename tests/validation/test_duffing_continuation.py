@@ -214,7 +214,13 @@ def test_period_doubling_of_the_twin_well_duffing_and_its_period_two_branch() ->
     (pd,) = branch.events_of("period-doubling")
     assert 0.20 < pd.parameter < 0.28
     mu = branch.points[pd.index].multipliers
-    assert mu is not None and np.min(np.abs(mu + 1.0)) < 1e-5  # located where a multiplier is -1
+    # located where a multiplier is -1, to the scatter of the numerical map's multipliers: at
+    # rtol 1e-10 the multiplier nearest -1 scatters by about 2e-5 about its trend from one
+    # corrected orbit to the next 5e-7 along gamma (13 orbits over +-3e-6 about the event,
+    # Newton at 1e-11; the trend is 24 per unit of gamma), so the secant cannot place it closer
+    # than that: 8e-7 and 1.0e-5 were reached by two versions of the integrator that differ
+    # only by round-off (2026-12-17)
+    assert mu is not None and np.min(np.abs(mu + 1.0)) < 5e-5
     for p in branch.points:
         assert p.stable == (p.parameter < pd.parameter) or abs(p.parameter - pd.parameter) < 1e-9
         assert np.prod(p.multipliers).real == pytest.approx(math.exp(-delta * 2 * math.pi / w), rel=1e-5)

@@ -463,20 +463,36 @@ def _variational_step(
     variational equations, so Phi is the exact derivative of the numerical map. With parameter
     vectors (``inv_two_delta`` > 0), the last column also gets the forcing term
     (f(z_s; p+) - f(z_s; p-)) / (2 delta): the sensitivity to the parameter at fixed time.
+
+    Since G = I / (h gamma) - J (J the step's Jacobian), J_s V = V / (h gamma) - G V +
+    (J_s - J) V, so K_s = G^-1 [V / (h gamma) + (J_s - J) V + sum_j C_sj / h K_j] - V: the same
+    stages, with the product over J_s - J only, which is zero wherever the Jacobian does not
+    depend on the state (the default vehicle's: 93 entries against J's 333), and V's sum and
+    the right-hand side's in one pass over the stages (docs/performance.md, "Cost of one
+    integrator step").
     """
     phi, stages, js, fv, v = var
     n = z.shape[0]
     cols = phi.shape[1]
     h_gamma = h * GAMMA
+    inv_hg = 1.0 / h_gamma
     param = inv_two_delta > 0.0
     for s in range(6):
-        if s == 0:
-            for i in range(n):
-                zs[i] = z[i]
-            for i in range(n):
-                for j in range(n):
-                    js[i, j] = jy[i, j]
-        else:
+        ks = stages[s]
+        # V = Phi + sum_j A_sj K_j, and the right-hand side's part without J_s:
+        # V / (h gamma) + sum_j C_sj / h K_j = Phi / (h gamma) + sum_j E_sj K_j
+        for i in range(n):
+            for c in range(cols):
+                v[i, c] = phi[i, c]
+                ks[i, c] = phi[i, c] * inv_hg
+            for j in range(s):
+                a = A[s, j]
+                e = A[s, j] * inv_hg + C[s, j] / h
+                for c in range(cols):
+                    w = stages[j, i, c]
+                    v[i, c] += a * w
+                    ks[i, c] += e * w
+        if s > 0:
             for i in range(n):
                 acc = z[i]
                 for j in range(s):
@@ -486,39 +502,28 @@ def _variational_step(
                 ytmp[i] = zs[i] * scale[i]
             jac(t + ALPHA[s] * h, ytmp, p, js)
             stats[STAT_JAC] += 1.0
+            # (J_s - J) V: the stage's Jacobian less the step's, zero wherever the system's
+            # Jacobian does not depend on the state
             for i in range(n):
                 for j in range(n):
-                    js[i, j] *= ratio[i, j]
-        ks = stages[s]
-        # V = Phi + sum_j A_sj K_j
-        for i in range(n):
-            for c in range(cols):
-                v[i, c] = phi[i, c]
-            for j in range(s):
-                a = A[s, j]
-                for c in range(cols):
-                    v[i, c] += a * stages[j, i, c]
-        # K_s <- J_s V + sum_j C_sj / h K_j (J_s is sparse: zeros skipped; columns innermost)
-        for i in range(n):
-            for c in range(cols):
-                ks[i, c] = 0.0
-            for j in range(n):
-                a = js[i, j]
-                if a != 0.0:
-                    for c in range(cols):
-                        ks[i, c] += a * v[j, c]
-            for j in range(s):
-                a = C[s, j] / h
-                for c in range(cols):
-                    ks[i, c] += a * stages[j, i, c]
+                    d = js[i, j] * ratio[i, j] - jy[i, j]
+                    if d != 0.0:
+                        for c in range(cols):
+                            ks[i, c] += d * v[j, c]
         if param:
             last = cols - 1
+            if s == 0:
+                for i in range(n):
+                    zs[i] = z[i]
             _f_scaled(rhs, t + ALPHA[s] * h, zs, p_plus, scale, ytmp, fv[0])
             _f_scaled(rhs, t + ALPHA[s] * h, zs, p_minus, scale, ytmp, fv[1])
             stats[STAT_RHS] += 2.0
             for i in range(n):
                 ks[i, last] += (fv[0, i] - fv[1, i]) * inv_two_delta
         _solve_columns(jy, h_gamma, n_kin, matrix, piv, ks)
+        for i in range(n):
+            for c in range(cols):
+                ks[i, c] -= v[i, c]
     for i in range(n):
         for c in range(cols):
             acc = phi[i, c]
