@@ -241,7 +241,7 @@ def test_a_start_marches_for_its_settling_times_between_the_period_bounds() -> N
     undamped = rs.duffing(0.0, 1.0, 1.0, 0.3)
     assert method.start_periods(undamped, 1.0) == 200
     default = ContinuationMethod()
-    assert default.start_periods(light, 1.0) == 40  # the default's most
+    assert default.start_periods(light, 1.0) == 20  # the default's most
 
 
 def _above_the_folds(march: bool = False) -> tuple[Hardening, list[Key], ContinuationSweepSettings]:

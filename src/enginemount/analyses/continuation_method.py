@@ -134,8 +134,12 @@ class ContinuationSweepSettings:
     row_tolerance: float = 1e-5
     #: Forcing periods time-marched from a start state before Newton takes over, at most; fewer
     #: where ``start_decay`` settling times of the system at rest are shorter, but no fewer than
-    #: ``min_start_periods`` (:meth:`ContinuationMethod.start_periods`).
-    start_periods: int = 40
+    #: ``min_start_periods`` (:meth:`ContinuationMethod.start_periods`). 20: on the default
+    #: vehicle at 30 Hz the starts from the decoupler stops are as near the orbit as the start
+    #: from rest after 10 periods (2.2e-2 and 2.4e-2 against 2.5e-2, scaled states), so what
+    #: is left is the slow, nearly linear transient that Newton removes; 40, the value before,
+    #: cost 3 % more of the route's work for the same branches (docs/periodic-orbits.md).
+    start_periods: int = 20
     #: Settling times (1 / the slowest decay rate of the system linearised at rest) a start's
     #: time marching lasts at least: its linear transient down by exp(-20), 2e-9.
     start_decay: float = 20.0
