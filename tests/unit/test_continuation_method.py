@@ -19,6 +19,7 @@ from enginemount.analyses.continuation_method import (
     ContinuationSweepSettings,
     _better_section,
     _march_values,
+    _same_orbit,
 )
 from enginemount.analyses.methods import SteadyStateRun
 from enginemount.analyses.points import Key, PointRecord
@@ -636,3 +637,98 @@ def test_a_march_that_moves_its_section_lands_on_the_same_orbits(monkeypatch: py
     for value in a.parameters[1:]:
         np.testing.assert_allclose(np.abs(again[value][0].record.harmonics), np.abs(rows[value][0].record.harmonics),
                                    rtol=1e-7, atol=1e-12)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class TwoWells(TwinWell):
+    """The twin-well Duffing with a start in each well: two coexisting period-1 orbits, one in
+    each well (mirror images), below the doubling at 0.2656."""
+
+    def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
+        return [("rest in the right well", np.array([1.0, 0.0])), ("rest in the left well", np.array([-1.0, 0.0]))]
+
+
+def _two_wells() -> tuple[ContinuationSweepSettings, list[Key]]:
+    settings = ContinuationSweepSettings(
+        shooting=ShootingSettings(rtol=1e-9, atol=1e-11),
+        continuation=ct.ContinuationSettings(tolerance=1e-9, initial_step=0.05, max_step=0.2, max_parameter_step=0.01),
+        start_periods=200,
+    )
+    return settings, [("twin", g) for g in (0.20, 0.21, 0.22)]
+
+
+def test_a_start_that_reaches_a_curve_is_dropped_unpolished_and_one_that_does_not_is_continued(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Of the four starts (each well at each end), the left well's at the low end reaches no
+    curve found so far and is polished and continued: two branches, one orbit in each well at
+    every value, both stable. The two at the high end reach those curves' end points by the
+    chord iteration on their Jacobians and are dropped without a polish, and the rows are those
+    of polishing every start (the previous behaviour) to the bit."""
+    settings, points = _two_wells()
+    polished: list[float] = []
+    original = ContinuationMethod._polished
+
+    def counting(self, shooting, value, response, s, notes, label):  # type: ignore[no-untyped-def]
+        polished.append(value)
+        return original(self, shooting, value, response, s, notes, label)
+
+    monkeypatch.setattr(ContinuationMethod, "_polished", counting)
+    method = ContinuationMethod(settings=settings)
+    pieces, _, notes = method.branches(TwoWells(), points)
+    assert not notes
+    assert sorted(polished) == [0.20, 0.20]  # both low-end starts; neither high-end one
+    assert sorted({p.start for p in pieces}) == ["rest in the left well at 0.2", "rest in the right well at 0.2"]
+    records = list(method.solve(TwoWells(), points))
+    for record in records:
+        assert [o.stable for o in record.orbits] == [True, True]
+    # one in each well: the positions at the low end of opposite signs (the wells at x = -1, 1)
+    assert sorted(np.sign(p.branch.points[0].x[0]) for p in pieces) == [-1.0, 1.0]
+    monkeypatch.setattr(ContinuationMethod, "_reaches", staticmethod(lambda curve, x, value, s: False))
+    polished.clear()
+    everything = list(ContinuationMethod(settings=settings).solve(TwoWells(), points))
+    assert sorted(polished) == [0.20, 0.20, 0.22, 0.22]
+    for a, b in zip(records, everything, strict=True):
+        assert len(a.orbits) == len(b.orbits)
+        for oa, ob in zip(a.orbits, b.orbits, strict=True):
+            assert oa.stable == ob.stable and np.array_equal(oa.harmonics, ob.harmonics)
+
+
+def test_reaches_only_where_the_chord_iteration_contracts_onto_the_point() -> None:
+    """``_reaches``: a state near the right well's orbit leads to it; the left well's orbit, a
+    fixed point itself, does not (its iteration stays 2 away). The bound is the one stated: on
+    the point's Jacobian scaled by a factor f the chord error changes by 1 - 1/f an iteration
+    (near the orbit, where the map is linear to far below these sizes): at f = 0.6 by -2/3, so
+    the steps shrink by less than half and it is not shown, however near the start (3e-5, the
+    sameness tolerance here 1e-4 with the Newton tolerance 1e-9); at 0.2 they grow; at 0.75
+    they shrink by 1/3, and a start 30 tolerances off is shown within four maps only if the
+    bound is |x_(k+1) - x_c| + |dx_k| (at the fourth map 0.062 of the start's error, above the
+    tolerance; the distance alone, 0.012 of it, would be below)."""
+    settings, points = _two_wells()
+    method = ContinuationMethod(settings=settings)
+    pieces, _, _ = method.branches(TwinWell(), points)
+    curve = pieces[0].branch
+    s = replace(settings.continuation, parameter_scale=0.02)
+    tolerance = _same_orbit(s)
+    end = next(q for q in curve.points if q.parameter == 0.22)
+    assert end.linearisation is not None
+    direction = np.array([1.0, -2.0 / 3.0])
+    assert ContinuationMethod._reaches(curve, end.x + 3e-3 * direction, 0.22, s)
+    # the mirror orbit: the left well's state at t = 0 is minus the right's half a period on
+    half = ShootingProblem(curve.problem.system, 1, curve.problem.settings)
+    states = half.orbit(end.x, 0.22).states / half.system.scale
+    left = -states[states.shape[0] // 2]
+    assert float(np.max(np.abs(left - end.x))) > 1.0
+    assert not ContinuationMethod._reaches(curve, left, 0.22, s)
+
+    def scaled(factor: float) -> ct.Branch:
+        lin = replace(end.linearisation, jacobian=factor * end.linearisation.jacobian)  # type: ignore[arg-type]
+        return replace(curve, points=[replace(end, linearisation=lin)])
+
+    near = end.x + 0.3 * tolerance * direction
+    assert ContinuationMethod._reaches(scaled(1.0), near, 0.22, s)
+    assert not ContinuationMethod._reaches(scaled(0.6), near, 0.22, s)
+    assert not ContinuationMethod._reaches(scaled(0.2), near, 0.22, s)
+    assert ContinuationMethod._reaches(scaled(0.75), end.x + 10 * tolerance * direction, 0.22, s)
+    assert not ContinuationMethod._reaches(scaled(0.75), end.x + 30 * tolerance * direction, 0.22, s)
+    assert not ContinuationMethod._reaches(replace(curve, points=[replace(end, linearisation=None)]), near, 0.22, s)

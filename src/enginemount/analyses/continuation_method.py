@@ -92,6 +92,10 @@ CHORD_RATIO = 0.6
 #: bench_periodic.py) failing steps near 1.5 and 10.4 Hz had spent up to ten monodromies each
 #: (147 monodromies over 45 points, 11.9 s); with this limit 127 over 65 points, 6.9 s.
 MAX_LINEARISATIONS = 2
+#: Period maps a start's chord iteration on a curve's Jacobian may take to show that it leads
+#: to the curve's orbit (:meth:`ContinuationMethod._reaches`): on the default vehicle's road
+#: sweep two or three do; otherwise the start is polished by Newton, as it would have been.
+_REACH_ITERATIONS = 4
 
 
 @dataclass(frozen=True)
@@ -310,6 +314,11 @@ class ContinuationMethod:
             label = f"{name} at {begin:g}"
             return self._start_orbit(problem, shooting, point, begin, state, s, own, label, length), own
 
+        def march(task: tuple[tuple[Key, float, float, str, np.ndarray], int | None]) -> tuple[Any, list[str]]:
+            (point, begin, _, name, state), length = task
+            own: list[str] = []
+            return self._start_march(problem, shooting, point, begin, state, own, f"{name} at {begin:g}", length), own
+
         # The start orbits are independent time-marching runs: all at once, on the workers. The
         # starts of the segments (rest at the low end and at each inner bound) go first, each
         # continued to the next bound in the same task, so that the segments begin as soon as
@@ -320,6 +329,9 @@ class ContinuationMethod:
 
         def task(job: tuple[str, int]) -> tuple[tuple[Any, list[str]], cont.Branch | None]:
             kind, i = job
+            if kind == "start" and i > 0:
+                # time marching only: its polish waits for the curves (below), which it may reach
+                return march((jobs[i], periods[i])), None
             begun = start((jobs[i], periods[i]))
             if kind == "start" or begun[0] is None:
                 return begun, None
@@ -348,14 +360,24 @@ class ContinuationMethod:
             curves.append((label, curve))
             curves.extend(self._doubled(curve, label, low, high, s, notes))
 
-        for i, ((_, begin, end, name, _), (found, start_notes)) in enumerate(zip(jobs, started, strict=True)):
+        for i, ((_, begin, end, name, _), (outcome, start_notes)) in enumerate(zip(jobs, started, strict=True)):
             if i >= len(jobs) - inner:
                 break  # the inner starts: their curves came with the first, or they are dropped
             label = f"{name} at {begin:g}"
             notes.extend(start_notes)
-            if found is None:
+            if outcome is None:
                 continue
-            x0, own = found
+            if i > 0:
+                # a marched start: dropped where it reaches a curve's orbit there, else polished
+                x_marched = outcome.final_state / shooting.system.scale
+                if outcome.period_multiple == 1 and any(
+                    self._reaches(c, x_marched, begin, s) for _, c in curves if c.period_multiple == 1
+                ):
+                    continue
+                outcome = self._polished(shooting, begin, outcome, s, notes, label)
+                if outcome is None:
+                    continue
+            x0, own = outcome
             if any(self._on(c, x0, begin, s) for _, c in curves if c.period_multiple == own.multiple):
                 continue
             if i == 0 and given is not None:
@@ -443,12 +465,30 @@ class ContinuationMethod:
         """The orbit time marching reaches from ``state``, polished by Newton, and its shooting
         problem (over q forcing periods for a response of period q T; by the half-period map
         where the system and the orbit are symmetric, ``half_period``); None if none."""
-        point = _at(point, value)
+        response = self._start_march(problem, shooting, point, value, state, notes, label, periods)
+        if response is None:
+            return None
+        return self._polished(shooting, value, response, s, notes, label)
+
+    def _start_march(
+        self, problem: ContinuationSource, shooting: ShootingProblem, point: Key, value: float, state: np.ndarray,
+        notes: list[str], label: str, periods: int | None = None,
+    ) -> PeriodicResponse | None:  # fmt: skip
+        """The time marching of a start from ``state`` at ``value`` (:meth:`start_periods`
+        forcing periods unless ``periods``); None (and a note) if it failed."""
         periods = periods if periods is not None else self.start_periods(shooting.system, value)
-        response = problem.start_run(point, state, periods)
+        response = problem.start_run(_at(point, value), state, periods)
         if response.status not in (0, NOT_CONVERGED):
             notes.append(f"no start orbit from {label}: {response.message}")
             return None
+        return response
+
+    def _polished(
+        self, shooting: ShootingProblem, value: float, response: PeriodicResponse,
+        s: cont.ContinuationSettings, notes: list[str], label: str,
+    ) -> tuple[np.ndarray, ShootingProblem] | None:  # fmt: skip
+        """The orbit a start's time marching (``response``) leads to, polished by Newton, and
+        its shooting problem (:meth:`_start_orbit`); None (and a note) if Newton fails."""
         own = shooting
         if response.converged and response.period_multiple > 1:
             own = ShootingProblem(shooting.system, response.period_multiple, shooting.settings)
@@ -475,8 +515,8 @@ class ContinuationMethod:
         floating in its gap), between ``min_start_periods`` and ``start_periods`` periods.
 
         A slow forcing thus marches as long as its transients need rather than a number of its
-        long periods: on the default vehicle (slowest decay 2.34 1/s) 5 periods instead of 40
-        at 0.5 Hz, the same 40 from 4.7 Hz up."""
+        long periods: on the default vehicle (slowest decay 2.34 1/s) 5 periods at 0.5 Hz, and
+        the most, 20, from 2.4 Hz up."""
         settings = self.settings
         n = system.scale.shape[0]
         jacobian = np.zeros((n, n))
@@ -515,6 +555,44 @@ class ContinuationMethod:
             return True
         rows = cont.resample(curve, [value], replace(s, stability=False), own)
         return any(matches(row.x) for row in rows if row.converged)
+
+    @staticmethod
+    def _reaches(curve: cont.Branch, x: np.ndarray, value: float, s: cont.ContinuationSettings) -> bool:
+        """Whether a start's time-marched state x at ``value`` leads to one of the curve's
+        orbits there: the chord iteration from x on the Jacobian that point keeps (a curve's end
+        has its own monodromy) contracts, at most half its step an iteration, and its limit is
+        within the sameness tolerance of the point.
+
+        The limit lies within |x_(k+1) - x_c| + |dx_k| of the point x_c where the steps shrink
+        at least by half (the rest of the iteration moves at most |dx_k| more), so two or three
+        period maps say so; a polish by Newton (a monodromy of the start's own and a few maps)
+        would then reach the same orbit, within the same tolerance, and be dropped
+        (docs/periodic-orbits.md, "The continuation method of the sweeps"). False where the
+        iteration does not contract within ``_REACH_ITERATIONS`` maps, or the curve has no
+        point with a Jacobian there: the start is then polished as before."""
+        own = curve.problem
+        if not isinstance(own, ShootingProblem) or own.multiple != 1:
+            return False
+        tolerance = _same_orbit(s)
+        for q in curve.points:
+            if not (q.converged and q.parameter == value and q.linearisation is not None):
+                continue
+            try:
+                solver = cont.chord_solver(q.linearisation)
+                y = np.array(x, dtype=float)
+                last = math.inf
+                for _ in range(_REACH_ITERATIONS):
+                    step = -solver.solve(own.residual(y, value))
+                    size = float(np.max(np.abs(step)))
+                    if not math.isfinite(size) or size > 0.5 * last:
+                        break
+                    y = y + step
+                    if last < math.inf and float(np.max(np.abs(y - q.x))) + size <= tolerance:
+                        return True
+                    last = size
+            except (SolverFailure, np.linalg.LinAlgError):
+                continue
+        return False
 
     # ------------------------------------------------------------------ the rows
     def rows(

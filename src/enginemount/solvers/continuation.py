@@ -289,6 +289,12 @@ class _Solver:
         self.a.append((s - hy) / denominator)
 
 
+def chord_solver(linearisation: Linearisation) -> _Solver:
+    """The factored Jacobian of ``linearisation``, for chord steps ``-solver.solve(r)`` (a
+    nearly singular one by its pseudo-inverse, as in the corrector)."""
+    return _Solver(np.asarray(linearisation.jacobian, dtype=float))
+
+
 def _norm(v: np.ndarray) -> float:
     return float(np.max(np.abs(v))) if v.size else 0.0
 
