@@ -47,12 +47,14 @@ class TwinWell:
     def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
         return [("rest in the right well", np.array([1.0, 0.0]))]
 
-    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
         system = self.system()
+        settings = SteadyStateSettings(
+            rtol=1e-9, atol=1e-11, max_periods=max_periods, samples_per_period=samples_per_period
+        )
         run = SteadyStateRun(
             system.rhs, system.jac, system.output, system.pack(self.sweep_value(point)), state,
-            2 * math.pi / W, 2, system.scale, SteadyStateSettings(rtol=1e-9, atol=1e-11, max_periods=max_periods),
-            1,
+            2 * math.pi / W, 2, system.scale, settings, 1,
         )  # fmt: skip
         return run.run()
 
@@ -181,9 +183,11 @@ class Hardening:
     def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
         return [("rest", np.zeros(2))]
 
-    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
         system, w = self.system(), self.sweep_value(point)
-        settings = SteadyStateSettings(rtol=1e-9, atol=1e-11, max_periods=max_periods)
+        settings = SteadyStateSettings(
+            rtol=1e-9, atol=1e-11, max_periods=max_periods, samples_per_period=samples_per_period
+        )
         return SteadyStateRun(
             system.rhs, system.jac, system.output, system.pack(w), state, 2 * math.pi / w, 2, system.scale, settings, 1
         ).run()
@@ -286,9 +290,10 @@ def test_the_segments_join_into_one_curve_where_their_orbits_meet(monkeypatch: p
     marched: dict[float, int] = {}
     start_run = Hardening.start_run
 
-    def recorded(self: Hardening, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+    def recorded(self: Hardening, point: Key, state: np.ndarray, max_periods: int, samples: int) -> PeriodicResponse:
         marched[float(point[1])] = max_periods  # type: ignore[arg-type]
-        return start_run(self, point, state, max_periods)
+        assert samples == settings.start_samples
+        return start_run(self, point, state, max_periods, samples)
 
     monkeypatch.setattr(Hardening, "start_run", recorded)
     pieces, _, notes = ContinuationMethod(settings=settings, workers=2).branches(source, points)
@@ -325,8 +330,8 @@ def test_a_segment_whose_start_fails_is_covered_by_the_one_below(monkeypatch: py
 
     start_run = Hardening.start_run
 
-    def failing(self: Hardening, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
-        response = start_run(self, point, state, max_periods)
+    def failing(self: Hardening, point: Key, state: np.ndarray, max_periods: int, samples: int) -> PeriodicResponse:
+        response = start_run(self, point, state, max_periods, samples)
         return replace(response, status=-2) if float(point[1]) == 2.15 else response  # type: ignore[arg-type]
 
     monkeypatch.setattr(ct, "continue_branch", counted)
@@ -732,3 +737,19 @@ def test_reaches_only_where_the_chord_iteration_contracts_onto_the_point() -> No
     assert ContinuationMethod._reaches(scaled(0.75), end.x + 10 * tolerance * direction, 0.22, s)
     assert not ContinuationMethod._reaches(scaled(0.75), end.x + 30 * tolerance * direction, 0.22, s)
     assert not ContinuationMethod._reaches(replace(curve, points=[replace(end, linearisation=None)]), near, 0.22, s)
+
+
+def test_a_vehicle_start_marches_sampled_as_it_is_asked() -> None:
+    """The vehicle's start runs with ``samples_per_period`` samples a period (the steady-state
+    test's; its largest step a period over them): at 25 Hz 16 samples let the integrator take
+    fewer steps than landing on 128 does, and the period ends agree to the integrator's
+    tolerance (rtol 3e-5 of the scaled states: 1e-3 allows for 3 periods' growth)."""
+    source = _road("hydraulic")
+    point = ("hydraulic", 25.0)
+    n = source.models["hydraulic"].index.n_states
+    runs = {k: source.start_run(point, np.zeros(n), 3, k) for k in (16, 128)}
+    for k, response in runs.items():
+        assert response.periods == 3 and response.outputs.shape[0] == k * response.window_periods
+    assert runs[16].steps < 0.8 * runs[128].steps
+    scale = source.steady_state_run(point).scale
+    assert np.max(np.abs(runs[16].final_state - runs[128].final_state) / scale) < 1e-3

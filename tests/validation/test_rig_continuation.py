@@ -54,7 +54,7 @@ def test_stable_orbits_equal_time_marching_started_on_them(default_mount) -> Non
             continue
         ours = row.record.harmonics[:, 0]
         # time marching from the orbit's own state at t = 0 stays on it
-        response = source.start_run((0, START, 1e-4, 10.0), row.state, 2000)
+        response = source.start_run((0, START, 1e-4, 10.0), row.state, 2000, 128)
         assert response.converged
         theirs = response.harmonics(1)[:, 0]
         assert abs(abs(ours[1] / ours[0]) - abs(theirs[1] / theirs[0])) <= 1e-3 * abs(theirs[1] / theirs[0])
@@ -70,3 +70,12 @@ def test_amplitude_continuation_has_the_same_fold_structure(default_mount) -> No
     at = rows[1e-4]
     assert len(at) == 3
     assert sorted(r.stable for r in at) == [False, True, True]
+
+
+def test_a_rig_start_marches_sampled_as_it_is_asked(default_mount) -> None:
+    """The rig's start runs with the samples a period it is given (its steady-state test's)."""
+    source = RigSource.of(default_mount, SteadyStateSettings())
+    for samples in (16, 128):
+        point = (0, START, 1e-4, 10.0)
+        response = source.start_run(point, np.zeros(source.forced_system([point]).scale.size), 3, samples)
+        assert response.outputs.shape[0] == samples * response.window_periods

@@ -73,9 +73,10 @@ class ContinuationSource(Protocol):
         """Named start states: rest first, then the mount types' special starts."""
         ...
 
-    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
         """Time marching towards the steady state of ``point`` from ``state``, at most
-        ``max_periods`` forcing periods."""
+        ``max_periods`` forcing periods, its steady-state test sampling each period
+        ``samples_per_period`` times (its largest step a period over that)."""
         ...
 
     def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
@@ -151,6 +152,13 @@ class ContinuationSweepSettings:
     #: the work, and is dropped unless the curve from below arrives on its orbit). 5: the default
     #: vehicle's 20 settling times at 0.5 Hz (8.5 s; 10 periods, the value before, marched 20 s).
     min_start_periods: int = 5
+    #: Samples a forcing period of a start's time marching (its steady-state test's; no row is
+    #: taken from them), so its largest step a period over this: 16, as the period maps' largest
+    #: step, lets the integrator take its own steps instead of landing on the time method's 128
+    #: samples (on the default vehicle at 30 Hz 145 step attempts a period against about 75;
+    #: the 200-point hydraulic sweep's starts 15,322 step attempts against 19,476, the route's
+    #: work 3 % less, docs/periodic-orbits.md, "Start length").
+    start_samples: int = 16
     #: From this many points on, the interval is cut into ``segments`` equal parts, the orbit
     #: from rest at each inner bound is a start too, and the parts are continued at once (on the
     #: workers, in order: one that is done takes the next).
@@ -477,7 +485,7 @@ class ContinuationMethod:
         """The time marching of a start from ``state`` at ``value`` (:meth:`start_periods`
         forcing periods unless ``periods``); None (and a note) if it failed."""
         periods = periods if periods is not None else self.start_periods(shooting.system, value)
-        response = problem.start_run(_at(point, value), state, periods)
+        response = problem.start_run(_at(point, value), state, periods, self.settings.start_samples)
         if response.status not in (0, NOT_CONVERGED):
             notes.append(f"no start orbit from {label}: {response.message}")
             return None

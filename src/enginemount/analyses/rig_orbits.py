@@ -70,8 +70,10 @@ class RigSource:
     def start_states(self, points: Sequence[Key]) -> list[tuple[str, np.ndarray]]:
         return [("rest", np.zeros(hem.N_STATES)), *hem.TYPE.special_starts(self.problem.mounts[0])]
 
-    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
-        return self.problem.steady_state_run((0, "rest", point[2], point[3])).run(state, max_periods)
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
+        run = self.problem.steady_state_run((0, "rest", point[2], point[3]))
+        sampled = replace(run.settings, samples_per_period=samples_per_period)
+        return replace(run, settings=sampled).run(state, max_periods)
 
     def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
         return self.problem.record(point, response)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import ClassVar
 
 import numpy as np
@@ -186,10 +186,13 @@ class VehicleSweep(ABC):
                 starts.append((f"{kind.name}: {name}", state))
         return starts
 
-    def start_run(self, point: Key, state: np.ndarray, max_periods: int) -> PeriodicResponse:
+    def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
         """Time marching towards the steady state of ``point`` from ``state``, at most
-        ``max_periods`` forcing periods (the continuation method's start)."""
-        return self.steady_state_run(point).run(state, max_periods)
+        ``max_periods`` forcing periods, sampled ``samples_per_period`` times a period (the
+        continuation method's start)."""
+        run = self.steady_state_run(point)
+        sampled = replace(run.settings, samples_per_period=samples_per_period)
+        return replace(run, settings=sampled).run(state, max_periods)
 
 
 @dataclass(frozen=True)
