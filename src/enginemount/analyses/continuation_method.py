@@ -155,9 +155,10 @@ class ContinuationSweepSettings:
     #: Samples a forcing period of a start's time marching (its steady-state test's; no row is
     #: taken from them), so its largest step a period over this: 16, as the period maps' largest
     #: step, lets the integrator take its own steps instead of landing on the time method's 128
-    #: samples (on the default vehicle at 30 Hz 145 step attempts a period against about 75;
+    #: samples (on the default vehicle at 30 Hz 145-152 step attempts a period against 105-113;
     #: the 200-point hydraulic sweep's starts 15,322 step attempts against 19,476, the route's
-    #: work 3 % less, docs/periodic-orbits.md, "Start length").
+    #: work 3 % less; docs/periodic-orbits.md, "The continuation method of the sweeps", Start
+    #: length).
     start_samples: int = 16
     #: From this many points on, the interval is cut into ``segments`` equal parts, the orbit
     #: from rest at each inner bound is a start too, and the parts are continued at once (on the
