@@ -145,6 +145,12 @@ def pack(model: VehicleModel, inputs: Inputs) -> np.ndarray:
     return np.concatenate([packed, constant.ravel()])
 
 
+def _stored_columns(packed: np.ndarray, name: int, count: int) -> np.ndarray:
+    """The (13, ``count``) matrix :func:`pack` stored at header entry ``name`` (:func:`_columns`)."""
+    start = int(packed[name])
+    return packed[start : start + count * N_DOF].reshape(count, N_DOF).T
+
+
 def _tire_gains(model: VehicleModel, minv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """M^-1 times the tyre rates and dampings, one column per wheel (13 x 4 each)."""
     gz = np.zeros((N_DOF, 4))
@@ -180,7 +186,10 @@ def repack_inputs(packed: np.ndarray, model: VehicleModel, inputs: Inputs) -> np
         raise ValueError("repack_inputs: the engine is on in one and off in the other")
     out = packed.copy()
     if isinstance(inputs.road, SineInput):
-        gz, gv = _tire_gains(model, np.linalg.inv(model.mass))
+        # the tyre gains M^-1 [k_t, c_t] as pack stored them (the model's, column by column),
+        # not recomputed: a sweep repacks at every trial value
+        gz = _stored_columns(packed, H_ROAD_GZ, 4)
+        gv = _stored_columns(packed, H_ROAD_GV, 4)
         block = _sine_block(gz, gv, inputs.road)
         start = int(packed[H_ROAD_SINE])
         out[start : start + block.size] = block
