@@ -73,12 +73,18 @@ class SteadyStateRun:
     settings: SteadyStateSettings
     n_kinematic: int = 0
 
-    def run(self, initial_state: np.ndarray | None = None, max_periods: int | None = None) -> PeriodicResponse:
+    def run(
+        self, initial_state: np.ndarray | None = None, max_periods: int | None = None,
+        samples_per_period: int | None = None,
+    ) -> PeriodicResponse:  # fmt: skip
         """Integrate to the periodic steady state from ``initial_state`` (default: the run's own),
-        for at most ``max_periods`` periods if given (not below the settings' ``min_periods``)."""
+        for at most ``max_periods`` periods if given (not below the settings' ``min_periods``),
+        sampling each period ``samples_per_period`` times if given (else the settings')."""
         settings = self.settings
         if max_periods is not None:
             settings = replace(settings, max_periods=max(max_periods, settings.min_periods))
+        if samples_per_period is not None:
+            settings = replace(settings, samples_per_period=samples_per_period)
         return run_steady_state(
             self.rhs, self.jac, self.output, self.parameters,
             self.initial_state if initial_state is None else initial_state,

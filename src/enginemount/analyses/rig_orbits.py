@@ -72,8 +72,7 @@ class RigSource:
 
     def start_run(self, point: Key, state: np.ndarray, max_periods: int, samples_per_period: int) -> PeriodicResponse:
         run = self.problem.steady_state_run((0, "rest", point[2], point[3]))
-        sampled = replace(run.settings, samples_per_period=samples_per_period)
-        return replace(run, settings=sampled).run(state, max_periods)
+        return run.run(state, max_periods, samples_per_period)
 
     def record(self, point: Key, response: PeriodicResponse) -> PointRecord:
         return self.problem.record(point, response)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -190,9 +190,7 @@ class VehicleSweep(ABC):
         """Time marching towards the steady state of ``point`` from ``state``, at most
         ``max_periods`` forcing periods, sampled ``samples_per_period`` times a period (the
         continuation method's start)."""
-        run = self.steady_state_run(point)
-        sampled = replace(run.settings, samples_per_period=samples_per_period)
-        return replace(run, settings=sampled).run(state, max_periods)
+        return self.steady_state_run(point).run(state, max_periods, samples_per_period)
 
 
 @dataclass(frozen=True)
