@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from collections import Counter
 from pathlib import Path
@@ -82,9 +83,12 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
                 c["sampled_rejected"] += response.rejected
         return response, image
 
-    def counted_march(self: Any, initial_state: np.ndarray | None = None, max_periods: int | None = None) -> Any:
+    def counted_march(
+        self: Any, initial_state: np.ndarray | None = None, max_periods: int | None = None,
+        samples_per_period: int | None = None,
+    ) -> Any:  # fmt: skip
         start = time.perf_counter()
-        response = march(self, initial_state, max_periods)
+        response = march(self, initial_state, max_periods, samples_per_period)
         seconds["marched"] += time.perf_counter() - start
         counts["marched"] += 1
         counts["marched_periods"] += response.periods
@@ -152,6 +156,10 @@ def main() -> None:
     if args.json is not None:
         record = {"points": int(frequencies.size), "method": args.method, "mount_types": records}
         args.json.write_text(json.dumps(record, indent=2) + "\n")
+    failed = {name: r["failed_points"] for name, r in records.items() if r["failed_points"]}
+    if failed:
+        # counts over failed points do not compare with a run's that has none
+        sys.exit(f"failed points {failed}: the counts above are not comparable (see the sweep's failures)")
 
 
 if __name__ == "__main__":
