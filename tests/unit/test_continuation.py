@@ -404,3 +404,39 @@ def test_crossings_name_each_way_a_multiplier_leaves_the_unit_circle() -> None:
     assert ct.crossings(inside, np.array([0.5, -0.3, 0.8 + 0.7j, 0.8 - 0.7j])) == ["neimark-sacker"]
     assert ct.crossings(inside, np.array([1.1, -0.3, 0.2 + 0.4j, 0.2 - 0.4j])) == ["branch-point"]
     assert ct.crossings(np.array([1.1, -1.2]), np.array([0.9, -0.9])) == ["period-doubling", "branch-point"]
+
+
+# ----------------------------------------------------------------------------- the chord's solver
+def test_the_chord_solver_solves_and_transposes_as_dense_algebra_and_keeps_the_secant_condition() -> None:
+    """The factored Jacobian of the corrector (``chord_solver``): its solves and transposed solves
+    equal numpy's dense solutions to round-off (1e-12 of the solution: a condition number of a
+    few hundred), and after Broyden's update from a step s that changed the residual by y, the
+    updated inverse maps y back onto s (the secant condition, exact in exact arithmetic)."""
+    rng = np.random.default_rng(7)
+    matrix = np.eye(6) * 3.0 + rng.standard_normal((6, 6))
+    solver = ct.chord_solver(ct.Linearisation(matrix, np.zeros(6), None))
+    z = rng.standard_normal(6)
+    np.testing.assert_allclose(solver.solve(z), np.linalg.solve(matrix, z), rtol=0, atol=1e-12 * np.abs(
+        np.linalg.solve(matrix, z)).max())  # fmt: skip
+    np.testing.assert_allclose(solver.solve_transposed(z), np.linalg.solve(matrix.T, z), rtol=0, atol=1e-12 * np.abs(
+        np.linalg.solve(matrix.T, z)).max())  # fmt: skip
+    s, y = rng.standard_normal(6), rng.standard_normal(6)
+    solver.update(s, y)
+    np.testing.assert_allclose(solver.solve(y), s, rtol=0, atol=1e-12 * np.abs(s).max())
+    # the update is the good Broyden one: (H + (s - H y) s^T H / (s^T H y)) z, H = matrix^-1
+    h = np.linalg.inv(matrix)
+    updated = h + np.outer(s - h @ y, s @ h) / (s @ h @ y)
+    np.testing.assert_allclose(solver.solve(z), updated @ z, rtol=0, atol=1e-12 * np.abs(updated @ z).max())
+    np.testing.assert_allclose(solver.solve_transposed(z), updated.T @ z, rtol=0, atol=1e-12 * np.abs(
+        updated.T @ z).max())  # fmt: skip
+
+
+def test_a_singular_chord_is_solved_by_its_pseudo_inverse() -> None:
+    """A Jacobian with an exactly zero pivot (a neutral direction of the orbit) is solved by its
+    minimum-norm least-squares solution (the pseudo-inverse, numpy's ``pinv``), not refused."""
+    matrix = np.diag([2.0, 0.5, 0.0])
+    matrix[0, 2] = 1.0
+    solver = ct.chord_solver(ct.Linearisation(matrix, np.zeros(3), None))
+    z = np.array([1.0, -2.0, 3.0])
+    np.testing.assert_allclose(solver.solve(z), np.linalg.pinv(matrix) @ z, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(solver.solve_transposed(z), np.linalg.pinv(matrix).T @ z, rtol=0, atol=1e-14)

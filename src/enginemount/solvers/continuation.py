@@ -93,13 +93,12 @@ Resampling (:func:`resample`) and merging (:func:`merge_branches`)
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
-import scipy.linalg
+from scipy.linalg.lapack import dgetrf, dgetrs
 
 from enginemount.errors import InputError, SolverFailure
 
@@ -246,10 +245,15 @@ class _Solver:
         if not np.all(np.isfinite(matrix)):
             raise np.linalg.LinAlgError("matrix not finite")
         self.svd: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", scipy.linalg.LinAlgWarning)
-            self.lu = scipy.linalg.lu_factor(matrix, check_finite=False)
-        pivots = np.abs(np.diag(self.lu[0]))
+        # LAPACK's getrf and getrs called directly, as scipy.linalg.lu_factor and lu_solve call
+        # them (the same factors and solutions), without those functions' checks and batching
+        # (a solve 3 us against 11 us; a few thousand a sweep); an exactly zero pivot
+        # (info > 0) is caught below with the nearly zero ones
+        lu, piv, info = dgetrf(np.asarray(matrix, dtype=np.float64))
+        if info < 0:
+            raise np.linalg.LinAlgError(f"LAPACK getrf: illegal argument {-info}")
+        self.lu = (lu, piv)
+        pivots = np.abs(np.diag(lu))
         if not pivots.size or pivots.min() <= 1e-13 * pivots.max():
             # (nearly) singular, e.g. a neutral direction of the orbit: the minimum-norm
             # solution of the pseudo-inverse, singular values below 1e-12 of the largest dropped
@@ -263,9 +267,10 @@ class _Solver:
         if self.svd is not None:
             u, inverse, vt = self.svd
             return np.asarray(u @ (inverse * (vt @ z)) if transposed else vt.T @ (inverse * (u.T @ z)))
-        if transposed:
-            return np.asarray(scipy.linalg.lu_solve(self.lu, z, trans=1, check_finite=False))
-        return np.asarray(scipy.linalg.lu_solve(self.lu, z, check_finite=False))
+        out, info = dgetrs(self.lu[0], self.lu[1], np.asarray(z, dtype=np.float64), trans=1 if transposed else 0)
+        if info != 0:
+            raise ValueError(f"LAPACK getrs: illegal argument {-info}")
+        return np.asarray(out)
 
     def solve(self, z: np.ndarray) -> np.ndarray:
         out = self._base(z, False)

@@ -240,6 +240,15 @@ class ForcedSystem:
     half_period_odd: bool = False
 
 
+def _rolled(samples: np.ndarray, shift: int) -> np.ndarray:
+    """``np.roll(samples, shift, axis=0)`` for 0 < shift < len(samples), by two slices (about
+    3 us against np.roll's 9-10 us on a sampled orbit's 128 rows)."""
+    out = np.empty_like(samples)
+    out[shift:] = samples[:-shift]
+    out[:shift] = samples[-shift:]
+    return out
+
+
 def half_period_odd(
     rhs: Callable[..., Any], output: Callable[..., Any], p: np.ndarray, period: float, scale: np.ndarray,
     n_outputs: int, samples: int = 16,
@@ -567,8 +576,7 @@ class ShootingProblem:
         final = y_end
         if self.section:
             # sample k of the window is at t = k T / samples, the section's sample k - section
-            states = np.roll(states, self.section, axis=0)
-            outputs = np.roll(outputs, self.section, axis=0)
+            states, outputs = _rolled(states, self.section), _rolled(outputs, self.section)
             final = states[0].copy()  # the state at the window's end, t = q T (as at t = 0)
         length = self.system.period(parameter) * self.multiple
         response = PeriodicResponse(
