@@ -163,9 +163,13 @@ def test_reproduce_writes_the_study(tmp_path: Path) -> None:
                  "time_hydraulic.nc", "time_rubber.nc", "spectra.png", "modes_hydraulic.csv",
                  "sweep_branches.nc"):  # fmt: skip
         assert (out / name).exists(), name
-    # the same sweep by continuation, for the coexisting responses: one orbit at each point at 5 mm
+    # the sweep by continuation, the faster verified method at this size, which shows the
+    # coexisting responses too: one orbit at each point at 5 mm
     branches = xr.open_dataset(out / "sweep_branches.nc")
     assert branches.attrs["method"] == "continuation" and branches.sizes["frequency"] == 10
+    assert xr.open_dataset(out / "sweep.nc").attrs["method"] == "continuation"
+    with (out / "sweep.csv").open() as handle:
+        assert next(csv.reader(handle))[-2:] == ["branch", "stable"]
     assert int(branches["orbit_present"].sum("orbit_branch").max()) == 1
     assert "coexisting periodic responses: none (continuation over the 10 road frequencies" in stdout
     coexisting = json.loads((out / "findings.json").read_text())["coexisting_branches"]

@@ -251,10 +251,12 @@ def reproduce(
     """The paper's whole study into the folder ``out``, with its self-contained HTML report.
 
     Table 1 beside the computed modes; road sweeps 0.5-30 Hz (``points`` log-spaced, at least
-    4) hydraulic against rubber; time responses at 3000 rpm over the 5 mm road and their
-    spectra; the three findings decided and read fully (docs/full-vehicle.md). Writes
-    ``report.html``, ``sweep.nc``, ``sweep.csv``, ``sweep_linear.nc``, ``sweep_branches.nc`` (the same sweep
-    by continuation: every periodic branch, for the coexisting responses), ``time_<type>.nc``,
+    4) hydraulic against rubber, by continuation (the faster verified method there; time
+    marching from rest where the continuation fails); time responses at 3000 rpm over the 5 mm
+    road and their spectra; the three findings decided and read fully (docs/full-vehicle.md).
+    Writes ``report.html``, ``sweep.nc``, ``sweep.csv``, ``sweep_linear.nc``, ``sweep_branches.nc`` (the
+    continuation's sweep: every periodic branch, for the coexisting responses; not written
+    where it failed), ``time_<type>.nc``,
     ``modes_<type>.csv``, ``findings.json`` and the figures; ``resume=True`` continues an
     interrupted run in ``out``.
     """

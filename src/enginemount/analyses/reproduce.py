@@ -1,8 +1,9 @@
 """The paper's whole study on one vehicle, in one call (``enginemount reproduce``).
 
 1. Natural frequencies and modes, the paper's Table 1 beside the computed engine modes.
-2. Road sweeps, hydraulic against rubber (the paper's Figs. 5-10), nonlinear (time) method,
-   and the linearised model for reference.
+2. Road sweeps, hydraulic against rubber (the paper's Figs. 5-10), of the nonlinear model by
+   continuation (every periodic branch with its stability; time marching from rest where the
+   continuation fails), and the linearised model for reference.
 3. Time responses at 3000 rpm with the 5 mm, 2 Hz road, both mount types.
 4. FFT spectra of those responses (over the last whole road periods).
 5. The three findings decided from the computed numbers (:mod:`enginemount.analyses.findings`),
@@ -39,6 +40,8 @@ ENGINE_SPEED_RPM = 3000.0
 ROAD_AMPLITUDE = 5e-3
 ROAD_FREQUENCY = 2.0
 DURATION = 5.0
+#: The road sweep's method: the faster verified one at reproduce's 30 points (module docstring).
+SWEEP_METHOD = "continuation"
 
 
 @dataclass
@@ -122,13 +125,34 @@ def run(
     frequencies = np.geomspace(freq_min, freq_max, points)
     config = {
         "study": "reproduce", "parameters": parameters.to_json(), "frequencies": frequencies.tolist(),
-        "settings": settings_record(SweepSettings()),
+        "method": SWEEP_METHOD, "settings": settings_record(SweepSettings()),
     }  # fmt: skip
     store = PointStore(folder, config, resume)
-    sweep = road_sweep(
-        vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="time", workers=workers, store=store,
-        progress=progress, parameters_json=parameters.to_json(),
-    )  # fmt: skip
+    # The sweep by continuation, the faster verified method at this size (2.1x time marching at
+    # 30 points, benchmarks/bench_reproduce_methods.py; docs/periodic-orbits.md, "Which method
+    # `reproduce` uses"): every periodic branch the starts reach, with its stability, so the same
+    # sweep shows the coexisting responses. Its points are the orbits a sweep up sees. Where it
+    # fails as a whole, or at a point, time marching from rest gives the sweep instead, and the
+    # coexisting responses are reported as not checked, with why.
+    branches, branches_error = None, ""
+    try:
+        branches = road_sweep(
+            vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method=SWEEP_METHOD, workers=workers,
+            store=store, progress=progress, parameters_json=parameters.to_json(),
+        )  # fmt: skip
+    except EngineMountError as exc:
+        branches_error = str(exc)
+    if branches is not None and int(branches.attrs.get("n_failures", 0)):
+        first = str(branches.attrs.get("failures", "")).split("\n")[0]
+        branches_error = f"the continuation failed at {int(branches.attrs['n_failures'])} of the points: {first}"
+        branches = None
+    if branches is not None:
+        sweep = branches
+    else:
+        sweep = road_sweep(
+            vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="time", workers=workers,
+            progress=progress, parameters_json=parameters.to_json(),
+        )  # fmt: skip
     linear = road_sweep(vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="linear")
     speed = ENGINE_SPEED_RPM * math.pi / 30.0
     road = SineRoad(amplitude=ROAD_AMPLITUDE, frequency=ROAD_FREQUENCY)
@@ -143,17 +167,6 @@ def run(
         )
         for kind in ("hydraulic", "rubber")
     }
-    # the same sweep by continuation: time marching (faster at this size, benchmarks/
-    # bench_reproduce_methods.py) shows the response reached from rest; continuation shows
-    # whether others coexist with it (docs/periodic-orbits.md)
-    branches, branches_error = None, ""
-    try:
-        branches = road_sweep(
-            vehicle, frequencies.tolist(), amplitude=ROAD_AMPLITUDE, method="continuation", workers=workers,
-            parameters_json=parameters.to_json(),
-        )  # fmt: skip
-    except EngineMountError as exc:
-        branches_error = str(exc)
     decided = paper_findings.decide(sweep, band)
     reading = paper_findings.read_fully(sweep, band, vehicle.engine.mass, decided)
     return Study(parameters, found, sweep, linear, time, decided, band, {}, reading, branches, branches_error)
@@ -219,7 +232,8 @@ def figures(study: Study) -> dict[str, Any]:
     fig2 = Figure(figsize=(7, 4))
     axis = fig2.subplots()
     f = study.sweep["frequency"].values
-    for data, style, label in ((study.sweep, "-o", "time (nonlinear)"), (study.linear, "--", "linearised")):
+    method = str(study.sweep.attrs.get("method", "time"))
+    for data, style, label in ((study.sweep, "-o", f"nonlinear ({method})"), (study.linear, "--", "linearised")):
         for kind, color in (("hydraulic", "C0"), ("rubber", "C3")):
             axis.loglog(f, 1e3 * data["engine_z"].sel(mount_type=kind, harmonic=1.0).values, style, color=color,
                         ms=3, label=f"{kind}, {label}")  # fmt: skip
@@ -227,7 +241,7 @@ def figures(study: Study) -> dict[str, Any]:
     axis.set_ylabel("engine_z amplitude [mm]")
     axis.grid(True, which="both", alpha=0.3)
     axis.legend(fontsize=7)
-    axis.set_title("engine_z: nonlinear (time) against linearised sweep")
+    axis.set_title(f"engine_z: nonlinear ({method}) against linearised sweep")
     fig2.tight_layout()
     result["nonlinear_vs_linear"] = fig2
     return result

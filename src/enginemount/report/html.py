@@ -37,13 +37,19 @@ def _branches(study: Any) -> list[str]:
     """Coexisting periodic responses: the sweep again by continuation (docs/periodic-orbits.md)."""
     from enginemount.analyses.reproduce import branches_line, coexisting
 
-    parts = [
-        "<h3>Coexisting periodic responses</h3>",
-        "<p>The figures show the response time marching reaches from rest. The same sweep by continuation "
-        "(shooting from rest and from the decoupler at each stop, continued over the whole band, stability from "
-        f"the Floquet multipliers) tells whether other periodic responses coexist with it: {_e(branches_line(study))}."
-        "</p>",
-    ]
+    if study.branches is not None:
+        shown = (
+            "The sweep is by continuation (shooting from rest and from the decoupler at each stop, continued over "
+            "the whole band, stability from the Floquet multipliers); the figures show at each frequency the orbit a "
+            "sweep up sees, the stable one on the first branch that reaches it, and the continuation tells whether "
+            "other periodic responses coexist with it"
+        )
+    else:
+        shown = (
+            "The continuation could not give the sweep, so the figures show the response time marching reaches "
+            "from rest, and whether other periodic responses coexist was not checked"
+        )
+    parts = ["<h3>Coexisting periodic responses</h3>", f"<p>{_e(shown)}: {_e(branches_line(study))}.</p>"]
     found = coexisting(study.branches)
     if found:
         parts.append("<table><tr><th>mounts</th><th>road frequency [Hz]</th><th>orbits</th><th>stable</th></tr>")
