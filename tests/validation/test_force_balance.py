@@ -55,12 +55,15 @@ def test_force_balance_holds_to_the_aliasing_of_256_samples(vehicle) -> None:
     np.testing.assert_array_less(_residual(sweep, "hydraulic", vehicle.engine.mass), 1e-5)
 
 
-def test_force_ratio_equals_engine_z_ratio_at_the_default_settings(vehicle) -> None:
-    """What ``reproduce`` computes: both mount types at the sweep's default settings; the
-    identity to 1e-4 (measured at most 4.5e-5, see the module docstring), and the force ratio
-    equal to the engine_z ratio to 2e-4 (the two residuals added)."""
+@pytest.mark.parametrize("method", ["continuation", "time"])
+def test_force_ratio_equals_engine_z_ratio_at_the_default_settings(vehicle, method: str) -> None:
+    """What ``reproduce`` computes: both mount types at the sweep's default settings, by
+    continuation (its method) and by time marching (where the continuation fails); the identity
+    to 1e-4 (measured at most 4.5e-5 by time marching, see the module docstring, and 3.1e-5 by
+    continuation at these three frequencies, 4.6e-14 on rubber mounts, whose orbit is exact), and
+    the force ratio equal to the engine_z ratio to 2e-4 (the two residuals added)."""
     f = np.array([2.0, 5.0, 13.0])
-    sweep = road_sweep(vehicle, f)
+    sweep = road_sweep(vehicle, f, method=method)
     mass = vehicle.engine.mass
     for kind in ("hydraulic", "rubber"):
         np.testing.assert_array_less(_residual(sweep, kind, mass), 1e-4, err_msg=kind)
