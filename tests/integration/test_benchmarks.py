@@ -6,26 +6,17 @@ every point of the sweep fail, and the counts would then be of nothing."""
 
 from __future__ import annotations
 
-import importlib.util
+import runpy
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 
 BENCHMARKS = Path(__file__).resolve().parents[2] / "benchmarks"
 
 
-def _module(name: str) -> ModuleType:
-    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_work_counters_count_a_continuation_sweep_without_failed_points() -> None:
-    work = _module("periodic_work")
-    record = work.counted("hydraulic", np.array([10.0, 10.5]), "continuation")
+    work = runpy.run_path(str(BENCHMARKS / "periodic_work.py"))  # its functions, without running main()
+    record = work["counted"]("hydraulic", np.array([10.0, 10.5]), "continuation")
     assert record["failed_points"] == 0
     # the starts' time marching, the period maps' kinds and the rows' sampled orbits all counted
     assert record["marched"] >= 1 and record["marched_steps"] > 0
