@@ -83,12 +83,10 @@ def counted(mount_type: str, frequencies: np.ndarray, method: str, edges: list[f
                 c["sampled_rejected"] += response.rejected
         return response, image
 
-    def counted_march(
-        self: Any, initial_state: np.ndarray | None = None, max_periods: int | None = None,
-        samples_per_period: int | None = None,
-    ) -> Any:  # fmt: skip
+    def counted_march(self: Any, *args: Any, **kwargs: Any) -> Any:
+        # whatever the wrapped method takes, passed on (a copied signature fell behind it once)
         start = time.perf_counter()
-        response = march(self, initial_state, max_periods, samples_per_period)
+        response = march(self, *args, **kwargs)
         seconds["marched"] += time.perf_counter() - start
         counts["marched"] += 1
         counts["marched_periods"] += response.periods

@@ -142,9 +142,10 @@ def run(
         )  # fmt: skip
     except EngineMountError as exc:
         branches_error = str(exc)
-    if branches is not None and int(branches.attrs.get("n_failures", 0)):
+    failed = int(branches.attrs.get("n_failures", 0)) if branches is not None else 0
+    if branches is not None and failed:
         first = str(branches.attrs.get("failures", "")).split("\n")[0]
-        branches_error = f"the continuation failed at {int(branches.attrs['n_failures'])} of the points: {first}"
+        branches_error = f"the continuation failed at {failed} of the points: {first}"
         branches = None
     if branches is not None:
         sweep = branches

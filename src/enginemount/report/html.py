@@ -34,7 +34,8 @@ def _e(value: Any) -> str:
 
 
 def _branches(study: Any) -> list[str]:
-    """Coexisting periodic responses: the sweep again by continuation (docs/periodic-orbits.md)."""
+    """Coexisting periodic responses: what the continuation sweep found, or why it was not run
+    (docs/periodic-orbits.md)."""
     from enginemount.analyses.reproduce import branches_line, coexisting
 
     if study.branches is not None:

@@ -115,11 +115,14 @@ class Linearisation:
 class ContinuationProblem(Protocol):
     dimension: int
 
-    def residual(self, x: np.ndarray, parameter: float) -> np.ndarray: ...  # R(x, lambda); raises SolverFailure
+    def residual(self, x: np.ndarray, parameter: float) -> np.ndarray:
+        """R(x, lambda); raises SolverFailure where it cannot be evaluated."""
 
-    def linearise(self, x: np.ndarray, parameter: float) -> Linearisation: ...  # expensive (a monodromy)
+    def linearise(self, x: np.ndarray, parameter: float) -> Linearisation:
+        """dR/dx, dR/dlambda and the multipliers at (x, lambda): expensive (a monodromy)."""
 
-    def period_doubled(self) -> ContinuationProblem: ...  # twice the period; may raise NotImplementedError
+    def period_doubled(self) -> ContinuationProblem:
+        """The same problem over twice the period (the branch switch at a period doubling)."""
 
 
 # ----------------------------------------------------------------------------------- settings, results
